@@ -4,3 +4,5 @@
 //! (`track`, `bodies`, `elements`, `pipeline`).
 
 pub mod contact;
+pub mod dynamics;
+pub mod track;

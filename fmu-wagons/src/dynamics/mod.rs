@@ -1,0 +1,3 @@
+//! Multibody dynamics of the wagon group: bodies in track-following frames.
+
+pub mod body;
