@@ -79,6 +79,7 @@ fn main() {
                 lateral_position: if i % 2 == 0 { 0.75 } else { -0.75 },
                 rolling_radius: r,
                 contact_angle: angle,
+                lead_angle: 0.0,
                 semi_axes: [c.a, c.b],
                 normal_force: c.normal_force,
             };

@@ -301,6 +301,7 @@ fn tread_point(side: WheelSide) -> ContactPointKinematics {
         lateral_position: y,
         rolling_radius: 0.46,
         contact_angle: angle,
+        lead_angle: 0.0,
         semi_axes: [6.7e-3, 5.0e-3],
         normal_force: LOAD,
     }
@@ -380,6 +381,7 @@ fn contact_frame_and_resultant_point_the_right_way() {
             lateral_position: -y_sign * 0.72,
             rolling_radius: 0.5,
             contact_angle: d,
+            lead_angle: 0.0,
             semi_axes: [5e-3, 2e-3],
             normal_force: q,
         };

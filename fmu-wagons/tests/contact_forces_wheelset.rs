@@ -43,6 +43,7 @@ fn point(
         lateral_position: y,
         rolling_radius: r,
         contact_angle: angle,
+        lead_angle: 0.0,
         semi_axes: [c.a, c.b],
         normal_force: load,
     }

@@ -802,9 +802,15 @@ pub struct ContactPointKinematics {
     /// Rolling radius at the point (distance from the axle to the point), m.
     pub rolling_radius: f64,
     /// Contact angle δ of the tangent plane to the axle, rad, positive when the normal tilts
-    /// towards the track centre (tread: small positive, flange: up to ~70°). The contact point is
-    /// taken in the vertical plane through the axle (no contact-point lead).
+    /// towards the track centre (tread: small positive, flange: up to ~70°), measured in the
+    /// wheel's meridian plane through the contact point (the wheel profile's own slope).
     pub contact_angle: f64,
+    /// Circle angle of the contact point from the wheel's lowest point (rad, about the axle,
+    /// positive when the point leads, i.e. lies ahead of the axle): a yawed wheelset's flange
+    /// point leads by `r sin(lead_angle)`, about `r tan δ ψ` (12 mm at δ = 67°, ψ = 10 mrad).
+    /// The point sits at `ρ = (r sin t, y, -r cos t)` in the wheelset axes and its contact
+    /// frame is the yaw-free frame rotated by `t` about the axle.
+    pub lead_angle: f64,
     /// Semi-axes (a along the rolling direction, b lateral) of the contact ellipse, m.
     pub semi_axes: [f64; 2],
     /// Normal force on the wheel, N (0 = no contact).
@@ -861,15 +867,13 @@ pub struct ContactFrame {
 impl ContactPointKinematics {
     /// The point as the creep module needs it, from a point of the rigid contact geometry
     /// ([`super::geometry`]), whose quantities are in the TRACK frame, at the wheelset pose
-    /// `wheelset` (its roll φ, shift, height and yaw):
-    /// - contact angle from the axle `δ = δ_track - σ φ` (σ = +1 left, -1 right): the geometry
-    ///   measures it from the track plane (the rail slope), this module from the axle, and a roll
-    ///   φ > 0 (left wheel up) tilts the left wheel's normal further toward the track centre;
-    ///   exact at yaw 0, with an error of order ψ² δ with yaw;
-    /// - lateral position on the axle: the point's offset from the wheelset centre projected on
-    ///   the axle (the geometry's `y` is the point on the RAIL, in track coordinates);
-    /// - rolling radius as given; the longitudinal lead `point.x` (nonzero with yaw) is dropped,
-    ///   as everywhere in this module.
+    /// `wheelset` (its roll φ, shift, height and yaw). The point's offset from the wheelset
+    /// centre, `(x, y - y_c, z - z_c)` in the track frame, rotated into the wheelset axes
+    /// (`R^T`, `R = Rz(ψ) Rx(φ)`) is `(r sin t, l, -r cos t)`: it gives the lateral position `l`
+    /// on the axle and the lead angle `t`; the contact angle from the axle is the rail normal
+    /// `(0, -σ sin δ_track, cos δ_track)` seen in the wheel's meridian plane through the point
+    /// (rotated back by `R^T` and by `-t` about the axle), which at yaw 0 is `δ_track - σ φ`.
+    /// The rolling radius is taken as given.
     ///
     /// `semi_axes` (m, a along the rolling direction) and `normal_force` (N) come from the normal
     /// contact ([`super::hertz`]).
@@ -880,39 +884,53 @@ impl ContactPointKinematics {
         semi_axes: [f64; 2],
         normal_force: f64,
     ) -> Self {
-        let sigma = match side {
-            WheelSide::Left => 1.0,
-            WheelSide::Right => -1.0,
+        let motion = WheelsetMotion {
+            yaw: wheelset.yaw,
+            roll: wheelset.roll,
+            ..Default::default()
         };
-        let (sp, cp) = wheelset.yaw.sin_cos();
-        let (sf, cf) = wheelset.roll.sin_cos();
-        let axle = [-sp * cf, cp * cf, sf];
         let offset = [point.x, point.y - wheelset.y, point.z - wheelset.z];
+        let (lateral_position, lead_angle, contact_angle) =
+            wheel_point_angles(side, &motion, offset, point.contact_angle);
         Self {
             side,
-            lateral_position: dot(offset, axle),
+            lateral_position,
             rolling_radius: point.rolling_radius,
-            contact_angle: point.contact_angle - sigma * wheelset.roll,
+            contact_angle,
+            lead_angle,
             semi_axes,
             normal_force,
         }
     }
 
-    /// The contact frame in the wheelset's axes.
+    /// The contact frame in the wheelset's axes: the yaw-free frame
+    /// `t1 = (1, 0, 0)`, `t2 = (0, cos δ, ±sin δ)`, `n = (0, ∓sin δ, cos δ)` (upper sign left)
+    /// rotated by the lead angle `t` about the axle, which takes `(x, z)` to
+    /// `(x cos t - z sin t, x sin t + z cos t)`.
     pub fn frame_in_wheelset(&self) -> ContactFrame {
         let (s, c) = self.contact_angle.sin_cos();
-        match self.side {
-            WheelSide::Left => ContactFrame {
-                t1: [1.0, 0.0, 0.0],
-                t2: [0.0, c, s],
-                n: [0.0, -s, c],
-            },
-            WheelSide::Right => ContactFrame {
-                t1: [1.0, 0.0, 0.0],
-                t2: [0.0, c, -s],
-                n: [0.0, s, c],
-            },
+        let (st, ct) = self.lead_angle.sin_cos();
+        let rot = |v: V3| [v[0] * ct - v[2] * st, v[1], v[0] * st + v[2] * ct];
+        let sigma = match self.side {
+            WheelSide::Left => 1.0,
+            WheelSide::Right => -1.0,
+        };
+        ContactFrame {
+            t1: [ct, 0.0, st],
+            t2: rot([0.0, c, sigma * s]),
+            n: rot([0.0, -sigma * s, c]),
         }
+    }
+
+    /// Position of the contact point relative to the wheelset centre, wheelset axes (m):
+    /// `(r sin t, y, -r cos t)`.
+    pub fn position_in_wheelset(&self) -> V3 {
+        let (st, ct) = self.lead_angle.sin_cos();
+        [
+            self.rolling_radius * st,
+            self.lateral_position,
+            -self.rolling_radius * ct,
+        ]
     }
 
     /// The contact frame in the track axes (rotated by the wheelset's yaw and roll).
@@ -960,6 +978,31 @@ fn rotate_to_track(m: &WheelsetMotion, v: V3) -> V3 {
     let (sp, cp) = m.yaw.sin_cos();
     let w = [v[0], cr * v[1] - sr * v[2], sr * v[1] + cr * v[2]];
     [cp * w[0] - sp * w[1], sp * w[0] + cp * w[1], w[2]]
+}
+
+/// A track-frame contact point in the wheelset's terms: from its offset `offset` (m, track
+/// axes) from the wheelset centre and the rail's contact angle `contact_angle_track` (rad, from
+/// the track plane) at the wheelset attitude of `m` (yaw, roll), returns the lateral position
+/// on the axle (m), the lead angle (rad) and the contact angle from the axle in the point's
+/// meridian plane (rad); see [`ContactPointKinematics::from_geometry`].
+pub(crate) fn wheel_point_angles(
+    side: WheelSide,
+    m: &WheelsetMotion,
+    offset: V3,
+    contact_angle_track: f64,
+) -> (f64, f64, f64) {
+    let sigma = match side {
+        WheelSide::Left => 1.0,
+        WheelSide::Right => -1.0,
+    };
+    let rho = rotate_to_wheelset(m, offset);
+    let lead = rho[0].atan2(-rho[2]);
+    let (sd, cd) = contact_angle_track.sin_cos();
+    let n = rotate_to_wheelset(m, [0.0, -sigma * sd, cd]);
+    // back by the lead: the inverse of (x, z) -> (x cos t - z sin t, x sin t + z cos t)
+    let (st, ct) = lead.sin_cos();
+    let n0z = -n[0] * st + n[2] * ct;
+    (rho[1], lead, (-sigma * n[1]).atan2(n0z))
 }
 
 /// Track axes → wheelset axes: `R^T`.
@@ -1013,7 +1056,7 @@ pub fn creepage_affine(
     let (sr, cr) = motion.roll.sin_cos();
     // ω in wheelset axes without the spin: roll rate about x', yaw rate about track z.
     let omega0 = [motion.roll_rate, motion.yaw_rate * sr, motion.yaw_rate * cr];
-    let rho = [0.0, point.lateral_position, -point.rolling_radius];
+    let rho = point.position_in_wheelset();
     let wr = cross(omega0, rho);
     let slip0 = [v[0] + wr[0], v[1] + wr[1], v[2] + wr[2]];
     // d(slip)/dΩ = e_y × ρ = (ρz, 0, -ρx)
@@ -1102,6 +1145,9 @@ fn check_point(p: &ContactPointKinematics) -> Result<(), CreepError> {
             p.contact_angle,
             "must lie in (-pi/2, pi/2) rad",
         );
+    }
+    if !(p.lead_angle.is_finite() && p.lead_angle.abs() < 0.5 * PI) {
+        return input("lead_angle", p.lead_angle, "must lie in (-pi/2, pi/2) rad");
     }
     if !p.lateral_position.is_finite() {
         return input(
