@@ -227,6 +227,45 @@ impl WheelsetContact {
             Side::Right => &self.right,
         }
     }
+    /// Normal approach (m, positive into contact) of `point` of the `side` wheel when the
+    /// wheelset sits at height `z` (m, axle centre, same datum as [`Self::z`]) and roll `roll`
+    /// (rad) instead of this rigid pose (same `y` and yaw). The rigid pose's separation along
+    /// the contact normal is the vertical gap projected on it, `gap cos(delta)`; the pose change
+    /// moves the wheel's material point by `dP = (z - self.z) e_z + (Rot(u, roll - self.roll) -
+    /// I) rho` (`u = (cos psi, sin psi, 0)` the roll axis, `rho` the point's offset from the
+    /// wheelset centre), so the approach is `-(gap cos(delta) + dP . n)` with the rail normal
+    /// `n = (0, -sigma sin(delta), cos(delta))`. A vertical shift `dz` gives `-dz cos(delta)`, a
+    /// small roll `d phi` gives `-d phi (rho_y cos(delta) + sigma rho_z sin(delta))` (the
+    /// lever of the normal line about the centre). First order in the pose change for the
+    /// surface shape: the neglected curvature term is about `kappa d^2` for a displacement `d`
+    /// (1 um for d = 0.1 mm on a flange's 100 1/m).
+    pub fn normal_approach(&self, side: Side, point: &ContactPoint, z: f64, roll: f64) -> f64 {
+        let sigma = side.sigma();
+        let (sd, cd) = point.contact_angle.sin_cos();
+        let n = [0.0, -sigma * sd, cd];
+        let rho = [point.x, point.y - self.y, point.z - self.z];
+        let (sp, cp) = self.yaw.sin_cos();
+        let u = [cp, sp, 0.0];
+        // Rodrigues: Rot(u, a) rho - rho = sin a (u x rho) + (1 - cos a) u x (u x rho)
+        let (sa, ca) = (roll - self.roll).sin_cos();
+        let uxr = [
+            u[1] * rho[2] - u[2] * rho[1],
+            u[2] * rho[0] - u[0] * rho[2],
+            u[0] * rho[1] - u[1] * rho[0],
+        ];
+        let uxuxr = [
+            u[1] * uxr[2] - u[2] * uxr[1],
+            u[2] * uxr[0] - u[0] * uxr[2],
+            u[0] * uxr[1] - u[1] * uxr[0],
+        ];
+        let mut dp = [0.0; 3];
+        for k in 0..3 {
+            dp[k] = sa * uxr[k] + (1.0 - ca) * uxuxr[k];
+        }
+        dp[2] += z - self.z;
+        -(point.gap * cd + dp[1] * n[1] + dp[2] * n[2])
+    }
+
     /// Rolling-radius difference left minus right of the touching ([`WheelContact::primary`])
     /// points (m).
     pub fn rolling_radius_difference(&self) -> f64 {
