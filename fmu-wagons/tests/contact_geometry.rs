@@ -464,7 +464,9 @@ fn dimensions_read_from_toml_require_every_key() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("gauge_depth"), "{e}");
-    let t: TableSettings = toml::from_str("dy = 0.0002").unwrap();
-    assert_eq!(t.dy, 0.0002);
-    assert_eq!(t.y_max, TableSettings::default().y_max);
+    // settings too: the data file states every one (no defaults filled in behind its back)
+    let e = toml::from_str::<TableSettings>("dy = 0.0002")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("missing field"), "{e}");
 }

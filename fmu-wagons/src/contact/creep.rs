@@ -187,6 +187,14 @@ impl ContactMaterial {
             origin: origin.to_string(),
             message: e.to_string(),
         })?;
+        m.check(origin)?;
+        Ok(m)
+    }
+
+    /// Refuses unphysical values (non-positive moduli, friction or V_min; Poisson's ratio
+    /// outside [0, 0.5)); `origin` names the source (file and table) in the error.
+    pub fn check(&self, origin: &str) -> Result<(), CreepError> {
+        let m = self;
         let bad = |key: &str, v: f64| CreepError::Data {
             origin: origin.to_string(),
             message: format!("key `{key}` = {v} is out of range"),
@@ -207,7 +215,7 @@ impl ContactMaterial {
         if !pos(m.v_min) {
             return Err(bad("v_min", m.v_min));
         }
-        Ok(m)
+        Ok(())
     }
 
     /// Read from a TOML file.
@@ -973,7 +981,7 @@ pub fn resultant_in_track(
 }
 
 /// Wheelset axes → track axes: `R = Rz(ψ) Rx(roll)`.
-fn rotate_to_track(m: &WheelsetMotion, v: V3) -> V3 {
+pub(crate) fn rotate_to_track(m: &WheelsetMotion, v: V3) -> V3 {
     let (sr, cr) = m.roll.sin_cos();
     let (sp, cp) = m.yaw.sin_cos();
     let w = [v[0], cr * v[1] - sr * v[2], sr * v[1] + cr * v[2]];
@@ -1161,7 +1169,7 @@ fn check_point(p: &ContactPointKinematics) -> Result<(), CreepError> {
 
 /// Refuses a wheelset motion with a non-finite component (a NaN speed would otherwise be hidden
 /// by `max(|V|, V_min)` and surface as a spurious "no root" of the balance).
-fn check_motion(m: &WheelsetMotion) -> Result<(), CreepError> {
+pub(crate) fn check_motion(m: &WheelsetMotion) -> Result<(), CreepError> {
     for (name, v) in [
         ("motion.forward_speed", m.forward_speed),
         ("motion.lateral_velocity", m.lateral_velocity),

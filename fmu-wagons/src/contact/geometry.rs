@@ -69,10 +69,10 @@ pub struct TrackWheelset {
     pub nominal_radius: f64,
 }
 
-/// Numerical settings of the contact search (not physical data; missing TOML keys take the
-/// defaults below).
+/// Numerical settings of the contact search (not physical data). As TOML every key is required
+/// (the data file states its settings); [`Default`] is the recommended setting for code.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize)]
-#[serde(default, deny_unknown_fields)]
+#[serde(deny_unknown_fields)]
 pub struct SearchSettings {
     /// Sampling step of the gap along the wheel profile before refinement (m).
     pub wheel_step: f64,
@@ -966,9 +966,10 @@ fn node_coordinate(k: f64, step: f64) -> f64 {
     (k * step * 1e12).round() / 1e12
 }
 
-/// Table resolution and range (numerical settings; missing TOML keys take the defaults below).
+/// Table resolution and range (numerical settings). As TOML every key is required;
+/// [`Default`] is the recommended setting for code.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize)]
-#[serde(default, deny_unknown_fields)]
+#[serde(deny_unknown_fields)]
 pub struct TableSettings {
     /// Lateral shifts from -y_max to +y_max (m).
     pub y_max: f64,

@@ -1,7 +1,9 @@
 //! Wheel-rail contact: profiles and geometry (`profile`, `geometry`), normal and tangential
-//! forces (`hertz`, `creep`).
+//! forces (`hertz`, `creep`), and the wheelset-level evaluation the multibody model calls
+//! (`wheelset`).
 
 pub mod creep;
 pub mod geometry;
 pub mod hertz;
 pub mod profile;
+pub mod wheelset;

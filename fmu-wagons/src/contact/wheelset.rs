@@ -1,0 +1,513 @@
+//! The wheel-rail contact of one wheelset, as the multibody model calls it in its step loop.
+//!
+//! [`WheelsetContactModel::new`] builds everything once from [`ContactSettings`] (the `[contact]`
+//! section of the wagon data file): the profiles and the [`ContactTable`] over lateral shift and
+//! yaw, the [`HertzTable`], the [`CreepModel`] (Kalker's table at the material's Poisson ratio,
+//! G, friction, V_min, the creep law). [`WheelsetContactModel::evaluate`] then gives the rail
+//! forces on the wheelset at its own pose, without allocating:
+//!
+//! 1. table lookup at the pose's lateral shift and yaw (the rigid contact pose: roll, height, the
+//!    contact points with their gaps); outside the table, or at the flange-climb limit, an error;
+//! 2. each point's normal approach at the wheelset's own height and roll
+//!    ([`WheelsetContact::normal_approach`]);
+//! 3. Hertz at each point with a positive approach: normal force and ellipse;
+//! 4. creepages at the led contact point, Polach or FASTSIM, the spin speed from the axle-torque
+//!    balance warm-started from the last step ([`solve_spin_speed_near`]);
+//! 5. resultants in the track axes: the total force, its moment about the wheelset centre, and
+//!    per wheel Y and Q.
+//!
+//! # Frames and signs
+//! Track axes at the wheelset: x forward, y left, z normal to the track plane (up). The pose is
+//! relative to the wheelset's track frame: lateral shift `y` (m, left +), height `z` of the
+//! wheelset centre above the plane of the rail tops (m, the datum of [`WheelsetContact::z`]: at
+//! the rigid contact pose the touching points have zero approach), roll (rad, about x, left
+//! wheel up +), yaw (rad, nose left +). Forces are those of the rails ON the wheelset.
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use super::creep::{
+    check_motion, resultant_in_track, rotate_to_track, solve_spin_speed_near, wheel_point_angles,
+    ContactMaterial, ContactPointKinematics, CreepError, CreepForces, CreepLaw, CreepModel,
+    Creepages, KalkerTable, PointForces, WheelSide, WheelsetMotion, MAX_POINTS,
+};
+use super::geometry::{
+    ContactTable, GeometryError, SearchSettings, Side, TableSettings, TrackWheelset,
+    WheelsetContact, WheelsetGeometry,
+};
+use super::hertz::{ContactModulus, HertzError, HertzTable, RelativeCurvatures};
+use super::profile::{read_profile, ProfileError};
+
+/// Settings of the Hertz start-up table ([`HertzTable::new`]).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HertzTableSettings {
+    /// Largest tabulated ratio of the relative curvatures (larger / smaller), > 1; beyond it the
+    /// exact solver is used. E.g. 1e4.
+    pub max_ratio: f64,
+    /// Uniform intervals in ln(ratio), >= 2. E.g. 256 (interpolation to about 1e-9).
+    pub intervals: usize,
+}
+
+/// The creep-force law and its parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(tag = "law", rename_all = "lowercase", deny_unknown_fields)]
+pub enum CreepSettings {
+    /// Polach's method ([`super::creep::polach`]). Its reduction factors of the adhesion and
+    /// slip parts (Polach 2005) must both be 1: the reduced form is not implemented, and the
+    /// keys are there so that the data file states the choice.
+    Polach {
+        /// kA (-), must be 1.
+        reduction_ka: f64,
+        /// kS (-), must be 1.
+        reduction_ks: f64,
+    },
+    /// FASTSIM ([`super::creep::fastsim`]) on `nx` elements per strip and `ny` strips.
+    Fastsim {
+        /// Elements per strip (>= 1).
+        nx: usize,
+        /// Strips (>= 1).
+        ny: usize,
+    },
+}
+
+/// Every setting and physical value the wheelset contact reads: the `[contact]` section of the
+/// wagon data file. Every key is required and unknown keys are refused; paths are relative to
+/// the `base_dir` given to [`WheelsetContactModel::new`] (the data file's directory).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactSettings {
+    /// SIMPACK wheel profile (`.prw`).
+    pub wheel_profile: PathBuf,
+    /// SIMPACK rail profile (`.prr`).
+    pub rail_profile: PathBuf,
+    /// Kalker's coefficient table (TOML, see `fmu-wagons/data/kalker_coefficients.toml`).
+    pub kalker_table: PathBuf,
+    /// Track and wheelset dimensions.
+    pub track: TrackWheelset,
+    /// Elastic constants, friction, V_min.
+    pub material: ContactMaterial,
+    /// Creep-force law.
+    pub creep: CreepSettings,
+    /// Contact search along the wheel profile.
+    pub search: SearchSettings,
+    /// Contact table range and resolution.
+    pub table: TableSettings,
+    /// Hertz start-up table.
+    pub hertz: HertzTableSettings,
+}
+
+impl ContactSettings {
+    /// The `[contact]` table of a TOML document (e.g. the wagon data file); `origin` names the
+    /// file in errors.
+    pub fn from_toml_section(text: &str, origin: &str) -> Result<Self, ContactError> {
+        #[derive(Deserialize)]
+        struct Doc {
+            contact: toml::Value,
+        }
+        let settings_err = |message: String| ContactError::Settings {
+            origin: origin.to_string(),
+            message,
+        };
+        let doc: Doc = toml::from_str(text).map_err(|e| settings_err(e.to_string()))?;
+        doc.contact
+            .try_into()
+            .map_err(|e: toml::de::Error| settings_err(format!("[contact]: {e}")))
+    }
+}
+
+/// Errors of the wheelset contact. [`ContactError::FlangeClimb`] is a result (a derailment);
+/// every other variant is a failure naming its input.
+#[derive(Debug, thiserror::Error)]
+pub enum ContactError {
+    /// The wheelset's lateral shift is at or beyond the flange-climb limit of the table (the
+    /// shift at which the flanging wheel's contact point passes the steepest point of its
+    /// flange): a derailment by flange climb.
+    #[error(
+        "flange climb: the {wheel} wheel at y = {y} m (yaw {yaw} rad) is at or beyond the \
+         flange-climb limit y = {limit} m"
+    )]
+    FlangeClimb {
+        /// The climbing wheel.
+        side: Side,
+        /// Its name, "left" or "right".
+        wheel: &'static str,
+        /// Lateral shift of the wheelset, m.
+        y: f64,
+        /// Yaw, rad.
+        yaw: f64,
+        /// The limit at that yaw, m.
+        limit: f64,
+    },
+    /// A pose outside the contact table.
+    #[error(
+        "{name} = {value} is outside the contact table [{min}, {max}] (settings [contact.table])"
+    )]
+    OutsideTable {
+        /// The input, e.g. `pose.yaw`.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// Table range.
+        min: f64,
+        /// Table range.
+        max: f64,
+    },
+    /// A non-finite input.
+    #[error("{name} = {value} is not finite")]
+    NotFinite {
+        /// The input, e.g. `pose.z`.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// The creep forces or the spin balance refused their input or found no solution.
+    #[error("creep forces: {0}")]
+    Creep(#[from] CreepError),
+    /// The normal contact failed.
+    #[error("normal contact: {0}")]
+    Hertz(#[from] HertzError),
+    /// Bad settings (file, key).
+    #[error("{origin}: {message}")]
+    Settings {
+        /// File (and section) of the settings.
+        origin: String,
+        /// What is wrong, naming the key.
+        message: String,
+    },
+    /// A profile file could not be read.
+    #[error(transparent)]
+    Profile(#[from] ProfileError),
+    /// The contact geometry could not be set up or tabulated.
+    #[error("contact geometry: {0}")]
+    Geometry(#[from] GeometryError),
+}
+
+impl ContactError {
+    /// Whether this is the flange-climb result (a derailment), not a failure.
+    pub fn is_flange_climb(&self) -> bool {
+        matches!(self, ContactError::FlangeClimb { .. })
+    }
+}
+
+/// Pose of the wheelset relative to its track frame (see the module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct WheelsetPose {
+    /// Lateral shift, m, left +.
+    pub y: f64,
+    /// Height of the wheelset centre above the plane of the rail tops, m.
+    pub z: f64,
+    /// Roll about x, rad, left wheel up +.
+    pub roll: f64,
+    /// Yaw about z, rad, nose left +.
+    pub yaw: f64,
+}
+
+/// One contact point's result.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PointContact {
+    /// Position relative to the wheelset centre, track axes, m (the led point at the pose).
+    pub position: [f64; 3],
+    /// Normal approach, m (positive: in contact).
+    pub approach: f64,
+    /// Vertical gap at the rigid contact pose, m (0 for the touching point).
+    pub gap: f64,
+    /// Contact angle of the rail normal from the track plane, rad (toward the track centre +).
+    pub contact_angle: f64,
+    /// Normal force, N (0 when not in contact).
+    pub normal_force: f64,
+    /// Contact ellipse semi-axes (a rolling, b lateral), m.
+    pub semi_axes: [f64; 2],
+    /// Creepages.
+    pub creepages: Creepages,
+    /// Creep forces on the wheel (contact frame).
+    pub creep: CreepForces,
+    /// Total force of the rail on the wheel at the point, track axes, N.
+    pub force: [f64; 3],
+    /// Spin moment about the normal, track axes, N m.
+    pub spin_moment: [f64; 3],
+}
+
+/// One wheel's result.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct WheelForces {
+    /// Y: lateral force of the rail on the wheel in the track plane, perpendicular to the track,
+    /// positive toward the track centre (the flanging reaction), N.
+    pub lateral: f64,
+    /// Q: force of the rail on the wheel normal to the track plane, N.
+    pub vertical: f64,
+    /// Number of loaded contact points.
+    pub loaded_points: usize,
+    /// The wheel's contact points (`count` valid), field side first.
+    pub points: [PointContact; 2],
+    /// Number of valid entries of `points` (loaded or not).
+    pub count: usize,
+}
+
+/// The rail forces on one wheelset.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct WheelsetForces {
+    /// Sum of all rail-on-wheel forces, track axes (x fwd, y left, z normal to the track plane),
+    /// N.
+    pub force: [f64; 3],
+    /// Their moment about the wheelset centre, track axes, N m (incl. spin moments).
+    pub moment: [f64; 3],
+    /// Per wheel, [left, right].
+    pub wheels: [WheelForces; 2],
+    /// Solved spin speed, rad/s (store it as the next guess).
+    pub spin_speed: f64,
+}
+
+/// Everything needed to evaluate one wheelset's contact, built once at start-up from data.
+#[derive(Debug, Clone)]
+pub struct WheelsetContactModel {
+    table: ContactTable,
+    hertz: HertzTable,
+    modulus: ContactModulus,
+    creep: CreepModel,
+    nominal_radius: f64,
+}
+
+fn join(base: &Path, p: &Path) -> PathBuf {
+    if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        base.join(p)
+    }
+}
+
+impl WheelsetContactModel {
+    /// Reads the profiles and Kalker's table (paths relative to `base_dir`), checks every value
+    /// and tabulates the contact geometry and Hertz's solution.
+    pub fn new(settings: &ContactSettings, base_dir: &Path) -> Result<Self, ContactError> {
+        let origin = "[contact]";
+        let bad = |key: &str, message: String| ContactError::Settings {
+            origin: origin.to_string(),
+            message: format!("key `{key}`: {message}"),
+        };
+        let law = match settings.creep {
+            CreepSettings::Polach {
+                reduction_ka,
+                reduction_ks,
+            } => {
+                for (key, v) in [
+                    ("creep.reduction_ka", reduction_ka),
+                    ("creep.reduction_ks", reduction_ks),
+                ] {
+                    if v != 1.0 {
+                        return Err(bad(
+                            key,
+                            format!(
+                                "= {v}: only 1 is implemented (Polach without reduction factors)"
+                            ),
+                        ));
+                    }
+                }
+                CreepLaw::Polach
+            }
+            CreepSettings::Fastsim { nx, ny } => CreepLaw::Fastsim { nx, ny },
+        };
+        settings
+            .material
+            .check(&format!("{origin} material"))
+            .map_err(ContactError::Creep)?;
+        let wheel = read_profile(&join(base_dir, &settings.wheel_profile))?;
+        let rail = read_profile(&join(base_dir, &settings.rail_profile))?;
+        let geometry = WheelsetGeometry::new(&wheel, &rail, settings.track, settings.search)?;
+        let table = ContactTable::build(&geometry, settings.table)?;
+        let hertz = HertzTable::new(settings.hertz.max_ratio, settings.hertz.intervals)?;
+        let modulus = ContactModulus::identical(
+            settings.material.young_modulus,
+            settings.material.poisson_ratio,
+        )?;
+        let kalker = KalkerTable::load(&join(base_dir, &settings.kalker_table))?;
+        let creep = CreepModel::new(&settings.material, &kalker, law)?;
+        Ok(Self {
+            table,
+            hertz,
+            modulus,
+            creep,
+            nominal_radius: settings.track.nominal_radius,
+        })
+    }
+
+    /// The contact table (rigid geometry over y and yaw).
+    pub fn table(&self) -> &ContactTable {
+        &self.table
+    }
+
+    /// The creep model (Kalker's coefficients, G, friction, V_min, law).
+    pub fn creep_model(&self) -> &CreepModel {
+        &self.creep
+    }
+
+    /// Rail forces on one wheelset at its own pose. `pose`: see [`WheelsetPose`]; `motion`: the
+    /// wheelset's velocities in the track axes (yaw_rate absolute, incl. the frame's V kappa);
+    /// its `yaw` and `roll` are replaced by the pose's. `spin_up_torque` = I_y a / r0 (N m);
+    /// `spin_guess` (rad/s) from the last accepted step (NaN: solved cold). No allocation; O(1).
+    pub fn evaluate(
+        &self,
+        pose: &WheelsetPose,
+        motion: &WheelsetMotion,
+        spin_up_torque: f64,
+        spin_guess: f64,
+    ) -> Result<WheelsetForces, ContactError> {
+        for (name, value) in [
+            ("pose.y", pose.y),
+            ("pose.z", pose.z),
+            ("pose.roll", pose.roll),
+            ("pose.yaw", pose.yaw),
+            ("spin_up_torque", spin_up_torque),
+        ] {
+            if !value.is_finite() {
+                return Err(ContactError::NotFinite { name, value });
+            }
+        }
+        let motion = WheelsetMotion {
+            yaw: pose.yaw,
+            roll: pose.roll,
+            ..*motion
+        };
+        check_motion(&motion)?;
+        let c = self.lookup(pose.y, pose.yaw)?;
+        // attitude of the rigid contact pose, for the wheel-fixed angles of each point
+        let rigid = WheelsetMotion {
+            yaw: c.yaw,
+            roll: c.roll,
+            ..Default::default()
+        };
+        let mut out = WheelsetForces::default();
+        let mut kin = [ContactPointKinematics {
+            side: WheelSide::Left,
+            lateral_position: 0.0,
+            rolling_radius: self.nominal_radius,
+            contact_angle: 0.0,
+            lead_angle: 0.0,
+            semi_axes: [0.0; 2],
+            normal_force: 0.0,
+        }; MAX_POINTS];
+        // (wheel index, point index) of each loaded point
+        let mut owner = [(0usize, 0usize); MAX_POINTS];
+        let mut n_loaded = 0;
+        for (w, side) in [Side::Left, Side::Right].into_iter().enumerate() {
+            let wheel = c.wheel(side);
+            let wside = match side {
+                Side::Left => WheelSide::Left,
+                Side::Right => WheelSide::Right,
+            };
+            out.wheels[w].count = wheel.count;
+            for (k, p) in wheel.points().iter().enumerate() {
+                let approach = c.normal_approach(side, p, pose.z, pose.roll);
+                let slot = &mut out.wheels[w].points[k];
+                slot.approach = approach;
+                slot.gap = p.gap;
+                slot.contact_angle = p.contact_angle;
+                if approach.is_nan() {
+                    return Err(ContactError::NotFinite {
+                        name: "normal approach",
+                        value: approach,
+                    });
+                }
+                if approach <= 0.0 {
+                    continue;
+                }
+                let curv = RelativeCurvatures::new(
+                    0.5 * (p.wheel_rolling_curvature + p.rail_rolling_curvature),
+                    0.5 * (p.wheel_lateral_curvature + p.rail_lateral_curvature),
+                )?;
+                let h = self
+                    .hertz
+                    .solve(curv, self.modulus)?
+                    .at_penetration(approach);
+                let offset = [p.x, p.y - c.y, p.z - c.z];
+                let (lateral_position, lead_angle, contact_angle) =
+                    wheel_point_angles(wside, &rigid, offset, p.contact_angle);
+                kin[n_loaded] = ContactPointKinematics {
+                    side: wside,
+                    lateral_position,
+                    rolling_radius: p.rolling_radius,
+                    contact_angle,
+                    lead_angle,
+                    semi_axes: [h.a, h.b],
+                    normal_force: h.normal_force,
+                };
+                owner[n_loaded] = (w, k);
+                slot.normal_force = h.normal_force;
+                slot.semi_axes = [h.a, h.b];
+                n_loaded += 1;
+            }
+        }
+        if n_loaded == 0 {
+            // The wheelset is in the air: no force, the spin keeps its speed.
+            out.spin_speed = if spin_guess.is_finite() {
+                spin_guess
+            } else {
+                motion.forward_speed / self.nominal_radius
+            };
+            return Ok(out);
+        }
+        let mut pf = [PointForces::default(); MAX_POINTS];
+        let sol = solve_spin_speed_near(
+            &kin[..n_loaded],
+            &motion,
+            spin_up_torque,
+            &self.creep,
+            spin_guess,
+            &mut pf[..n_loaded],
+        )?;
+        out.spin_speed = sol.spin_speed;
+        for i in 0..n_loaded {
+            let (w, k) = owner[i];
+            let (force, spin_moment) = resultant_in_track(&kin[i], &motion, &pf[i].forces);
+            let position = rotate_to_track(&motion, kin[i].position_in_wheelset());
+            let m = cross(position, force);
+            for j in 0..3 {
+                out.force[j] += force[j];
+                out.moment[j] += m[j] + spin_moment[j];
+            }
+            let wheel = &mut out.wheels[w];
+            wheel.loaded_points += 1;
+            wheel.vertical += force[2];
+            // toward the track centre: -y on the left wheel, +y on the right
+            wheel.lateral += if w == 0 { -force[1] } else { force[1] };
+            let slot = &mut wheel.points[k];
+            slot.position = position;
+            slot.creepages = pf[i].creepages;
+            slot.creep = pf[i].forces;
+            slot.force = force;
+            slot.spin_moment = spin_moment;
+        }
+        Ok(out)
+    }
+
+    /// The rigid contact geometry at (y, yaw), refusing a pose outside the table.
+    fn lookup(&self, y: f64, yaw: f64) -> Result<WheelsetContact, ContactError> {
+        let s = self.table.settings();
+        if yaw.abs() > s.yaw_max {
+            return Err(ContactError::OutsideTable {
+                name: "pose.yaw",
+                value: yaw,
+                min: -s.yaw_max,
+                max: s.yaw_max,
+            });
+        }
+        if y.abs() > s.y_max {
+            return Err(ContactError::OutsideTable {
+                name: "pose.y",
+                value: y,
+                min: -s.y_max,
+                max: s.y_max,
+            });
+        }
+        Ok(self.table.lookup(y, yaw))
+    }
+}
+
+fn cross(u: [f64; 3], v: [f64; 3]) -> [f64; 3] {
+    [
+        u[1] * v[2] - u[2] * v[1],
+        u[2] * v[0] - u[0] * v[2],
+        u[0] * v[1] - u[1] * v[0],
+    ]
+}

@@ -1,0 +1,320 @@
+//! The wheelset-level contact the multibody model calls (`contact::wheelset`): settings from the
+//! `[contact]` section, rail forces at the wheelset's own pose.
+
+mod common;
+
+use std::sync::OnceLock;
+
+use fmu_wagons::contact::creep::WheelsetMotion;
+use fmu_wagons::contact::geometry::{Side, WheelsetContact, WheelsetGeometry};
+use fmu_wagons::contact::hertz::{ContactModulus, HertzShape, RelativeCurvatures};
+use fmu_wagons::contact::profile::read_profile;
+use fmu_wagons::contact::wheelset::{
+    ContactError, ContactSettings, WheelsetContactModel, WheelsetForces, WheelsetPose,
+};
+
+fn fixture_text() -> String {
+    std::fs::read_to_string(common::crate_dir().join("tests/data/contact.toml")).unwrap()
+}
+
+fn settings() -> ContactSettings {
+    ContactSettings::from_toml_section(&fixture_text(), "tests/data/contact.toml").unwrap()
+}
+
+/// The fixture with a coarser table (test time: 0.25 mm, 5 yaw rows, +-12 mm): the
+/// interpolation is not what these tests check. Built once for all tests of this file.
+fn model() -> (&'static WheelsetContactModel, ContactSettings) {
+    static MODEL: OnceLock<(WheelsetContactModel, ContactSettings)> = OnceLock::new();
+    let (m, s) = MODEL.get_or_init(|| {
+        let mut s = settings();
+        s.table.y_max = 0.012;
+        s.table.dy = 2.5e-4;
+        s.table.yaw_nodes = 5;
+        (
+            WheelsetContactModel::new(&s, &common::crate_dir()).unwrap(),
+            s,
+        )
+    });
+    (m, s.clone())
+}
+
+fn geometry(s: &ContactSettings) -> WheelsetGeometry {
+    let dir = common::crate_dir();
+    let w = read_profile(&dir.join(&s.wheel_profile)).unwrap();
+    let r = read_profile(&dir.join(&s.rail_profile)).unwrap();
+    WheelsetGeometry::new(&w, &r, s.track, s.search).unwrap()
+}
+
+fn rolling(v: f64) -> WheelsetMotion {
+    WheelsetMotion {
+        forward_speed: v,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn centred_wheelset_pressed_down_carries_the_hertz_load() {
+    let (m, s) = model();
+    let g = geometry(&s);
+    let c = g.solve(0.0, 0.0, 0.0).unwrap();
+    let es = ContactModulus::identical(s.material.young_modulus, s.material.poisson_ratio).unwrap();
+    // 100 um down from the rigid pose (about the static approach of a 16 t wheel)
+    let dz = 100e-6;
+    let pose = WheelsetPose {
+        y: 0.0,
+        z: c.z - dz,
+        roll: c.roll,
+        yaw: 0.0,
+    };
+    let f = m.evaluate(&pose, &rolling(20.0), 0.0, f64::NAN).unwrap();
+    for (w, side) in [Side::Left, Side::Right].into_iter().enumerate() {
+        let wheel = &f.wheels[w];
+        let p = c.wheel(side).primary();
+        let (sd, cd) = p.contact_angle.sin_cos();
+        let curv = RelativeCurvatures::new(
+            0.5 * (p.wheel_rolling_curvature + p.rail_rolling_curvature),
+            0.5 * (p.wheel_lateral_curvature + p.rail_lateral_curvature),
+        )
+        .unwrap();
+        let hertz = HertzShape::solve(curv, es).unwrap().at_penetration(dz * cd);
+        assert_eq!(wheel.loaded_points, 1, "{side:?}: {wheel:?}");
+        let n = wheel.points.iter().map(|p| p.normal_force).sum::<f64>();
+        // the exact Hertz solver against the start-up table: 1e-8 relative
+        assert!(
+            (n / hertz.normal_force - 1.0).abs() < 1e-6,
+            "{side:?}: N {n} vs Hertz {}",
+            hertz.normal_force
+        );
+        // Q = N cos(delta) plus the creep forces' vertical part (|F| <= mu N, tilted by delta)
+        let bound = s.material.friction * n * sd.abs() + 1e-9 * n;
+        assert!(
+            (wheel.vertical - n * cd).abs() <= bound,
+            "{side:?}: Q {} vs N cos(delta) {}",
+            wheel.vertical,
+            n * cd
+        );
+        assert!(wheel.vertical > 50e3, "{side:?}: Q {}", wheel.vertical);
+    }
+    // symmetric: the wheels carry the same load
+    assert!((f.wheels[0].vertical / f.wheels[1].vertical - 1.0).abs() < 1e-9);
+    // at the rigid pose itself nothing is loaded
+    let lifted = WheelsetPose { z: c.z, ..pose };
+    let f0 = m.evaluate(&lifted, &rolling(20.0), 0.0, f64::NAN).unwrap();
+    assert_eq!(f0.wheels[0].loaded_points + f0.wheels[1].loaded_points, 0);
+    assert_eq!(f0.force, [0.0; 3]);
+}
+
+/// A yawed wheelset in flange contact on the left rail, pressed 120 um into the rails.
+fn flanging(m: &WheelsetContactModel, y: f64, yaw: f64) -> (WheelsetContact, WheelsetPose) {
+    let c = m.table().lookup(y, yaw);
+    let pose = WheelsetPose {
+        y,
+        z: c.z - 120e-6,
+        roll: c.roll,
+        yaw,
+    };
+    (c, pose)
+}
+
+fn cross(u: [f64; 3], v: [f64; 3]) -> [f64; 3] {
+    [
+        u[1] * v[2] - u[2] * v[1],
+        u[2] * v[0] - u[0] * v[2],
+        u[0] * v[1] - u[1] * v[0],
+    ]
+}
+
+#[test]
+fn moment_is_the_sum_of_point_forces_times_their_lever_arms() {
+    let (m, _) = model();
+    let (c, pose) = flanging(m, 0.0075, 0.01);
+    let motion = WheelsetMotion {
+        forward_speed: 20.0,
+        lateral_velocity: 0.02,
+        yaw_rate: 0.1,
+        ..Default::default()
+    };
+    let f: WheelsetForces = m.evaluate(&pose, &motion, 150.0, f64::NAN).unwrap();
+    // Independent lever arms: the points where the geometry places them at the rigid pose,
+    // relative to the wheelset centre (the pose's roll moves them by d phi x rho, ~0.1 mm).
+    let mut force = [0.0; 3];
+    let mut moment = [0.0; 3];
+    let mut f_abs = 0.0;
+    for (w, side) in [Side::Left, Side::Right].into_iter().enumerate() {
+        let wheel = &f.wheels[w];
+        for (k, p) in c.wheel(side).points().iter().enumerate() {
+            let r = &wheel.points[k];
+            if r.normal_force == 0.0 {
+                assert_eq!(r.force, [0.0; 3]);
+                continue;
+            }
+            let rho = [p.x, p.y - c.y, p.z - c.z];
+            let mf = cross(rho, r.force);
+            for j in 0..3 {
+                force[j] += r.force[j];
+                moment[j] += mf[j] + r.spin_moment[j];
+            }
+            f_abs += (r.force[0].powi(2) + r.force[1].powi(2) + r.force[2].powi(2)).sqrt();
+            // the force's normal part is the Hertz force: the rail normal, tilted by the roll
+            // difference from the rigid pose (below 1e-3 rad here)
+            let (sd, cd) = p.contact_angle.sin_cos();
+            let n = [0.0, -side.sigma() * sd, cd];
+            let fn_ = r.force[1] * n[1] + r.force[2] * n[2] + r.force[0] * n[0];
+            assert!(
+                (fn_ - r.normal_force).abs() < 2e-3 * r.normal_force,
+                "{side:?} {k}: F.n {fn_} vs N {}",
+                r.normal_force
+            );
+        }
+    }
+    let lever_tol = 2e-4 * f_abs; // the lever-arm shift of the roll (< 0.2 mm)
+    for j in 0..3 {
+        assert!(
+            (force[j] - f.force[j]).abs() < 1e-9 * f_abs,
+            "force {j}: {force:?} vs {:?}",
+            f.force
+        );
+        assert!(
+            (moment[j] - f.moment[j]).abs() < lever_tol,
+            "moment {j}: {moment:?} vs {:?} (tolerance {lever_tol} N m)",
+            f.moment
+        );
+    }
+    // Y and Q sum to the total lateral and vertical force
+    let y_sum = -f.wheels[0].lateral + f.wheels[1].lateral;
+    assert!((y_sum - f.force[1]).abs() < 1e-9 * f_abs);
+    assert!((f.wheels[0].vertical + f.wheels[1].vertical - f.force[2]).abs() < 1e-9 * f_abs);
+}
+
+#[test]
+fn yawed_flanging_wheelset_without_drive_has_no_net_longitudinal_force() {
+    let (m, s) = model();
+    let (_, pose) = flanging(m, 0.0075, 0.01);
+    let f = m.evaluate(&pose, &rolling(20.0), 0.0, f64::NAN).unwrap();
+    let q = f.wheels[0].vertical + f.wheels[1].vertical;
+    let mu_q = s.material.friction * q;
+    assert!(f.wheels[0].loaded_points >= 1 && f.wheels[1].loaded_points >= 1);
+    // The axle-torque balance: sum r_i fx_i = sum mz_i n_y,i (Polach: mz = 0), so the net
+    // longitudinal force is bounded by the spread of the radii (flange 20 mm larger): a few %
+    // of mu Q, where a spin fixed at V / r0 would leave the order of mu Q.
+    assert!(
+        f.force[0].abs() < 0.05 * mu_q,
+        "net Fx {} N vs mu Q {mu_q} N",
+        f.force[0]
+    );
+    // Warm start from the solution: the same spin
+    let g = m
+        .evaluate(&pose, &rolling(20.0), 0.0, f.spin_speed)
+        .unwrap();
+    assert!((g.spin_speed / f.spin_speed - 1.0).abs() < 1e-10);
+    // a spin-up torque I_y a / r0 is carried by the creep forces: sum of forces x radii
+    let torque = 138.0 * 0.5 / 0.4826;
+    let h = m
+        .evaluate(&pose, &rolling(20.0), torque, f.spin_speed)
+        .unwrap();
+    assert!(h.spin_speed < f.spin_speed);
+    assert!(h.force[0] < f.force[0]);
+}
+
+#[test]
+fn y_and_q_signs_follow_the_derailment_convention() {
+    let (m, s) = model();
+    for (y, flanging_wheel, other) in [(0.0075, 0, 1), (-0.0075, 1, 0)] {
+        let (_, pose) = flanging(m, y, 0.0);
+        let f = m.evaluate(&pose, &rolling(20.0), 0.0, f64::NAN).unwrap();
+        let fw = &f.wheels[flanging_wheel];
+        let ow = &f.wheels[other];
+        assert!(fw.vertical > 0.0 && ow.vertical > 0.0);
+        // the flanging wheel is pushed back toward the track centre: Y > 0, and its Y/Q lies
+        // between the tread's and Nadal's tan(delta) range (delta ~ 57 deg: tan = 1.6)
+        let yq = fw.lateral / fw.vertical;
+        assert!(yq > 0.3 && yq < 1.7, "y {y}: Y/Q {yq} {fw:?}");
+        assert!(
+            ow.lateral.abs() < fw.lateral,
+            "y {y}: other wheel Y {}",
+            ow.lateral
+        );
+        // and the total lateral force on the wheelset points back to the centre
+        assert!(f.force[1] * y < 0.0, "y {y}: Fy {}", f.force[1]);
+        let _ = &s;
+    }
+}
+
+#[test]
+fn bad_input_names_the_input_and_the_table_range() {
+    let (m, _) = model();
+    let (_, pose) = flanging(m, 0.002, 0.0);
+    let e = m
+        .evaluate(
+            &WheelsetPose {
+                z: f64::NAN,
+                ..pose
+            },
+            &rolling(20.0),
+            0.0,
+            f64::NAN,
+        )
+        .unwrap_err();
+    assert!(
+        matches!(e, ContactError::NotFinite { name: "pose.z", .. }),
+        "{e}"
+    );
+    let e = m
+        .evaluate(
+            &WheelsetPose { yaw: 0.05, ..pose },
+            &rolling(20.0),
+            0.0,
+            f64::NAN,
+        )
+        .unwrap_err();
+    assert!(
+        e.to_string().contains("pose.yaw") && !e.is_flange_climb(),
+        "{e}"
+    );
+    let mut bad = rolling(20.0);
+    bad.yaw_rate = f64::INFINITY;
+    let e = m.evaluate(&pose, &bad, 0.0, f64::NAN).unwrap_err();
+    assert!(e.to_string().contains("yaw_rate"), "{e}");
+}
+
+#[test]
+fn settings_require_every_key_and_refuse_unknown_ones() {
+    let text = fixture_text();
+    assert!(ContactSettings::from_toml_section(&text, "f").is_ok());
+    let missing = text.replace("friction = 0.3", "");
+    let e = ContactSettings::from_toml_section(&missing, "wagon.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("wagon.toml") && e.contains("friction"), "{e}");
+    let unknown = text.replace("v_min = 1.0", "v_min = 1.0\nv_max = 2.0");
+    let e = ContactSettings::from_toml_section(&unknown, "wagon.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("v_max"), "{e}");
+    let missing_table = text.replace("dy = 1.0e-4", "");
+    let e = ContactSettings::from_toml_section(&missing_table, "wagon.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("dy"), "{e}");
+    // Polach's reduction factors other than 1 are refused by name
+    let mut s = settings();
+    s.creep = toml::from_str("law = \"polach\"\nreduction_ka = 0.5\nreduction_ks = 1.0").unwrap();
+    let e = WheelsetContactModel::new(&s, &common::crate_dir())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("reduction_ka"), "{e}");
+    // an unphysical material value names its key
+    let mut s = settings();
+    s.material.friction = -0.3;
+    let e = WheelsetContactModel::new(&s, &common::crate_dir())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("friction"), "{e}");
+    // a missing profile names the file
+    let mut s = settings();
+    s.wheel_profile = "profiles/none.prw".into();
+    let e = WheelsetContactModel::new(&s, &common::crate_dir())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("none.prw"), "{e}");
+}
