@@ -20,8 +20,10 @@
 //!
 //! Missing processing keys take their neutral value (no shift, no rotation, no bound, no mirror,
 //! no inversion, unit factors 1 = metres and radians). A key given twice must have the same value.
-//! Unknown keys (`approx.smooth`, `file`, `comment`, …) are accepted and ignored: none of them
-//! moves a point.
+//! `approx.smooth` (SIMPACK's smoothing spline) must be 0: the profile is interpolated, so a
+//! non-zero value is refused rather than ignored; for the same reason a point weight (third
+//! column) other than 1 is refused (weights act only through the smoothing). Other keys (`file`,
+//! `comment`, …) are accepted and ignored: none of them moves a point.
 //!
 //! The result keeps SIMPACK's profile axes: `y` lateral, `z` pointing down, in metres. Mapping to
 //! the project's axes (z up, wheel and rail placed on the track) is done by
@@ -184,6 +186,17 @@ pub fn parse_profile(text: &str, name: &str) -> Result<Profile, ProfileError> {
                         )
                     })?;
                 }
+                if fields.len() == 3 && values[2] != 1.0 {
+                    return Err(syntax(
+                        line_no,
+                        format!(
+                            "point weight {} in '{content}': weights act only through SIMPACK's \
+                             smoothing spline (approx.smooth), which is not implemented; give \
+                             weight 1 or none",
+                            values[2]
+                        ),
+                    ));
+                }
                 raw.push([values[0], values[1]]);
             }
             Block::Header | Block::Spline => {
@@ -209,6 +222,25 @@ pub fn parse_profile(text: &str, name: &str) -> Result<Profile, ProfileError> {
                                 ))
                             }
                         });
+                    }
+                    continue;
+                }
+                if key == "approx.smooth" {
+                    let v = parse_number(value).ok_or_else(|| {
+                        syntax(
+                            line_no,
+                            format!("approx.smooth = '{value}' is not a number"),
+                        )
+                    })?;
+                    if v != 0.0 {
+                        return Err(syntax(
+                            line_no,
+                            format!(
+                                "approx.smooth = {v}: SIMPACK's smoothing spline is not \
+                                 implemented (the profile is interpolated); smooth the points \
+                                 beforehand and set approx.smooth = 0"
+                            ),
+                        ));
                     }
                     continue;
                 }
@@ -432,6 +464,31 @@ mod tests {
         let text = " spline.begin\n point.begin\n0 0\n1 1\n2 2\n3 3\n point.end\n spline.end\n";
         let e = parse_profile(text, "notype.prr").unwrap_err().to_string();
         assert!(e.contains("notype.prr") && e.contains("type"), "{e}");
+    }
+
+    #[test]
+    fn smoothing_is_refused_naming_file_line_and_key() {
+        // SIMPACK's approx.smooth fits a smoothing spline instead of interpolating: not
+        // implemented, so a non-zero value must not be silently ignored
+        let text = file("approx.smooth = +1.0e-02", "0 0\n1 1\n2 4\n3 9\n");
+        let e = parse_profile(&text, "s.prw").unwrap_err().to_string();
+        assert!(
+            e.starts_with("s.prw:7:") && e.contains("approx.smooth"),
+            "{e}"
+        );
+        let text = file("approx.smooth = +0.0e+00", "0 0\n1 1\n2 4\n3 9\n");
+        assert!(parse_profile(&text, "s.prw").is_ok());
+    }
+
+    #[test]
+    fn point_weights_other_than_one_are_refused() {
+        // weights only act through the smoothing spline; with interpolation a weight other
+        // than 1 would be ignored, so it is refused by line
+        let text = file("", "0 0 1\n1 1 1.0\n2 4 2.5\n3 9\n");
+        let e = parse_profile(&text, "w.prw").unwrap_err().to_string();
+        assert!(e.starts_with("w.prw:11:") && e.contains("weight"), "{e}");
+        let text = file("", "0 0 1\n1 1 1.0\n2 4 +1.000E+00\n3 9\n");
+        assert_eq!(parse_profile(&text, "w.prw").unwrap().points.len(), 4);
     }
 
     #[test]
