@@ -1,6 +1,7 @@
 //! WagonGroup: the multibody model of four heavy-haul wagons inside the train.
 //!
-//! Stages: `contact` (wheel-rail profiles, contact geometry, normal and creep forces), more to come
-//! (`track`, `bodies`, `elements`, `pipeline`).
+//! Stages: `contact` (wheel-rail profiles, contact geometry, normal and creep forces), `data`
+//! (the wagon data file), more to come (`track`, `bodies`, `elements`, `pipeline`).
 
 pub mod contact;
+pub mod data;
