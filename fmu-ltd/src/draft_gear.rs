@@ -148,15 +148,24 @@ impl DraftGear {
         }
     }
 
-    /// Advance the gear to extension `x` (m) with rate `x_dot` (m/s); commits the hidden state
-    /// and returns the force (N, tension positive).
+    /// The gear at extension `x` (m) with rate `x_dot` (m/s), from the committed state `st`:
+    /// returns the force (N, tension positive) and the trial state the gear would have there,
+    /// without changing anything. Use it wherever a force is needed at a point that may not be
+    /// the step's end (the stages of a multi-stage integrator, the iterations of a Newton or
+    /// fixed-point solve, a Jacobian's perturbations) and commit the trial state (`*st =
+    /// trial`) once, when the step is accepted: the hysteresis must only see the accepted
+    /// path, or trial points would move the locked force.
     #[inline]
-    pub fn update(&self, st: &mut GearState, x: f64, x_dot: f64) -> f64 {
+    pub fn evaluate(&self, st: &GearState, x: f64, x_dot: f64) -> (f64, GearState) {
         let a = x.abs();
         if a <= self.slack {
-            st.f_locked = 0.0;
-            st.x_gear = x;
-            return 0.0;
+            return (
+                0.0,
+                GearState {
+                    f_locked: 0.0,
+                    x_gear: x,
+                },
+            );
         }
         let sgn = if x > 0.0 { 1.0 } else { -1.0 };
         let ag = a.min(self.travel);
@@ -176,8 +185,6 @@ impl DraftGear {
         let hi = self.loading.force(ag);
         let lo = self.unloading.force(ag);
         let locked = (prev + self.k_locked * (ag - prev_ag)).clamp(lo, hi);
-        st.f_locked = sgn * locked;
-        st.x_gear = x_gear;
         let damped = if a < self.travel {
             (locked + self.c_locked * sgn * x_dot).clamp(lo, hi)
         } else {
@@ -188,7 +195,24 @@ impl DraftGear {
         } else {
             0.0
         };
-        sgn * (damped + stop)
+        (
+            sgn * (damped + stop),
+            GearState {
+                f_locked: sgn * locked,
+                x_gear,
+            },
+        )
+    }
+
+    /// [`DraftGear::evaluate`] and commit: advance the gear to extension `x` (m) with rate
+    /// `x_dot` (m/s), store the new hidden state in `st` and return the force (N, tension
+    /// positive). For an integrator that evaluates every force once per accepted step (the
+    /// train's explicit sub-steps); anything that evaluates trial points uses `evaluate`.
+    #[inline]
+    pub fn update(&self, st: &mut GearState, x: f64, x_dot: f64) -> f64 {
+        let (f, trial) = self.evaluate(st, x, x_dot);
+        *st = trial;
+        f
     }
 
     /// The state of a gear loaded monotonically from zero to extension `x`.

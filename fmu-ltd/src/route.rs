@@ -8,6 +8,10 @@
 //! left); gradient dz/ds positive uphill. Outside [start, end] the first and last pieces are
 //! extended (the train model reports a vehicle that leaves the route as an error).
 //!
+//! The chainage is the arc length in space (grade = dz/ds = sin(pitch)), so the plan position
+//! advances by cos(pitch) per metre. [`Route::kinematics`] gives the track-following frame
+//! with its rotation and angular velocity per metre (the wagon model's frames).
+//!
 //! The plain methods search by bisection; the `*_hinted` methods take a per-caller index hint
 //! and cost O(1) when the chainage moves little between calls (the train's step loop).
 
@@ -26,13 +30,90 @@ struct HPiece {
     dd: f64,
     /// Heading at the start, rad (0 = the +x direction at the route's start).
     theta0: f64,
-    /// Plan position at the start, m.
-    x0: f64,
-    y0: f64,
     /// Integral of |curvature| from the route start to this piece's start, rad.
     a0: f64,
     /// Where the curvature crosses zero inside the piece (u), or infinity.
     uz: f64,
+}
+
+/// A stretch on which both the horizontal and the vertical piece are one (the pieces' breaks
+/// merged), with nodes at an even spacing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Stretch {
+    /// Its horizontal and vertical piece.
+    h: usize,
+    v: usize,
+    /// Its first node in `Route::nodes`, the index of its last node relative to that, and
+    /// their spacing (m).
+    node0: usize,
+    last: usize,
+    node_h: f64,
+}
+
+/// A node: centreline plan position and heading, stored at build time so that a lookup
+/// integrates over at most half a node spacing with no trigonometric call (see `plan`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Node {
+    /// Chainage, m.
+    s: f64,
+    x: f64,
+    y: f64,
+    /// cos and sin of the heading.
+    cos: f64,
+    sin: f64,
+}
+
+/// Largest heading change from a node to a lookup point, rad: keeps the power series of
+/// cos and sin below (to the 10th and 11th power) exact to rounding.
+const NODE_PHASE: f64 = 0.05;
+/// Largest node spacing, m.
+const NODE_MAX_SPACING: f64 = 10.0;
+
+/// cos and sin of a small angle (|a| <= ~0.1) by their power series: the truncation error is
+/// below a^12 / 12! = 2e-21 for a = 0.1.
+#[inline]
+fn small_cos_sin(a: f64) -> (f64, f64) {
+    // Horner in a^2 with the reciprocals of the factorial ratios (multiplications: a division
+    // costs ten times as much in this inner loop).
+    const C: [f64; 5] = [1.0 / 2.0, 1.0 / 12.0, 1.0 / 30.0, 1.0 / 56.0, 1.0 / 90.0];
+    const S: [f64; 5] = [1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 72.0, 1.0 / 110.0];
+    let a2 = a * a;
+    let c = 1.0
+        - a2 * C[0] * (1.0 - a2 * C[1] * (1.0 - a2 * C[2] * (1.0 - a2 * C[3] * (1.0 - a2 * C[4]))));
+    let s = a
+        * (1.0
+            - a2 * S[0]
+                * (1.0 - a2 * S[1] * (1.0 - a2 * S[2] * (1.0 - a2 * S[3] * (1.0 - a2 * S[4])))));
+    (c, s)
+}
+
+/// A lookup hint for [`Route::kinematics_hinted`]: the stretch (horizontal and vertical piece)
+/// found last. Start from `RouteHint::default()`; one hint per caller whose s moves slowly.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RouteHint {
+    stretch: u32,
+}
+
+/// Everything a body described in the track frame at s needs, SI.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameKinematics {
+    /// Centreline point r0(s) in global axes (plan x, plan y, elevation z), m.
+    pub position: [f64; 3],
+    /// Rotation global <- track (columns: the track axes x forward, y left, z up in global
+    /// axes), the same frame as [`TrackFrame`] (heading, then pitch, then roll = -cant angle);
+    /// row-major, `rotation[i][j]` = R_ij.
+    pub rotation: [[f64; 3]; 3],
+    /// Omega(s): the frame's angular velocity per unit arc length in track axes, 1/m, i.e.
+    /// R^T dR/ds = [Omega]x (so the frame's angular velocity is Omega ds/dt).
+    pub omega: [f64; 3],
+    /// dOmega/ds in track axes, 1/m^2 (from the curvature, cant and grade rates).
+    pub omega_rate: [f64; 3],
+    /// Curvature, 1/m (positive in a left-hand curve).
+    pub curvature: f64,
+    /// Cant angle, rad, signed like [`Route::cant`] (the roll is its negative).
+    pub cant_angle: f64,
+    /// Gradient dz/ds (positive uphill; sin of the pitch).
+    pub grade: f64,
 }
 
 /// One vertical piece: gradient linear in the chainage (constant or a vertical curve).
@@ -69,6 +150,10 @@ pub struct Route {
     h_from: Vec<f64>,
     v: Vec<VPiece>,
     v_from: Vec<f64>,
+    /// The stretches (both pieces fixed) by their start, and their nodes.
+    m_from: Vec<f64>,
+    stretches: Vec<Stretch>,
+    nodes: Vec<Node>,
 }
 
 /// The index of the piece holding s: the last i with from[i] <= s (0 before the first).
@@ -125,37 +210,88 @@ impl HPiece {
     fn heading(&self, u: f64) -> f64 {
         self.theta0 + self.k0 * u + 0.5 * self.dk * u * u
     }
-    /// Plan offset from the piece start to u: closed form on tangents and circles,
-    /// Gauss-Legendre (8 points on sub-intervals of <= 10 m) on clothoids.
-    fn offset(&self, u: f64) -> (f64, f64) {
-        if u == 0.0 {
-            return (0.0, 0.0);
-        }
-        if self.dk == 0.0 {
-            // Tangent or circle: closed form.
-            let t0 = self.theta0;
-            if self.k0 == 0.0 {
-                return (u * t0.cos(), u * t0.sin());
-            }
-            let t1 = self.heading(u);
-            return (
-                (t1.sin() - t0.sin()) / self.k0,
-                (t0.cos() - t1.cos()) / self.k0,
-            );
-        }
-        let n = (u.abs() / 10.0).ceil().max(1.0) as usize;
-        let w = u / n as f64;
-        let (mut dx, mut dy) = (0.0, 0.0);
-        for j in 0..n {
-            let c = (j as f64 + 0.5) * w;
-            for (xi, wi) in GL8 {
-                let t = self.heading(c + 0.5 * w * xi);
-                dx += wi * t.cos();
-                dy += wi * t.sin();
-            }
-        }
-        (0.5 * w * dx, 0.5 * w * dy)
+}
+
+impl VPiece {
+    fn grade(&self, w: f64) -> f64 {
+        self.g0 + self.dg * w
     }
+}
+
+/// Plan offset from chainage s0 to s1 (one stretch: pieces p, q) by Gauss-Legendre quadrature
+/// of cos(pitch) (cos, sin)(heading), 8 points on sub-intervals of <= 10 m; at build time and
+/// off the route only (it calls sin and cos 8 times per sub-interval).
+fn integrate(p: &HPiece, q: &VPiece, s0: f64, s1: f64) -> (f64, f64) {
+    let n = ((s1 - s0).abs() / 10.0).ceil().max(1.0) as usize;
+    let w = (s1 - s0) / n as f64;
+    let (mut dx, mut dy) = (0.0, 0.0);
+    for j in 0..n {
+        let c = s0 + (j as f64 + 0.5) * w;
+        for (xi, wi) in GL8 {
+            let s = c + 0.5 * w * xi;
+            let g = q.grade(s - q.from);
+            let (st, ct) = p.heading(s - p.from).sin_cos();
+            let cp = (1.0 - g * g).sqrt();
+            dx += wi * cp * ct;
+            dy += wi * cp * st;
+        }
+    }
+    (0.5 * w * dx, 0.5 * w * dy)
+}
+
+/// Centreline plan position and the heading's (cos, sin) at s on stretch m (pieces p, q).
+/// The chainage is the arc length along the centreline in space, so the plan position moves by
+/// cos(pitch) (cos, sin)(heading) per metre of s; from the nearest node the heading changes by
+/// kn t + dk t^2 / 2 (|.| <= NODE_PHASE), cos and sin of which come from their power series,
+/// integrated by 8-point Gauss-Legendre: no trigonometric call on the route.
+#[inline]
+fn plan(m: &Stretch, p: &HPiece, q: &VPiece, nodes: &[Node], s: f64) -> ([f64; 2], f64, f64) {
+    let base = nodes[m.node0].s;
+    let j = (((s - base) / m.node_h).round().max(0.0) as usize).min(m.last);
+    let nd = &nodes[m.node0 + j];
+    let t = s - nd.s;
+    if t.abs() > 0.5 * m.node_h * (1.0 + 1e-9) {
+        // Off the route (an extended end piece): the slow exact path.
+        let (dx, dy) = integrate(p, q, nd.s, s);
+        let (st, ct) = p.heading(s - p.from).sin_cos();
+        return ([nd.x + dx, nd.y + dy], ct, st);
+    }
+    let kn = p.k0 + p.dk * (nd.s - p.from);
+    let gn = q.grade(nd.s - q.from);
+    let phase = |tau: f64| tau * (kn + 0.5 * p.dk * tau);
+    let (ic, is) = if kn == 0.0 && p.dk == 0.0 && q.dg == 0.0 {
+        // A tangent on a constant grade: straight.
+        ((1.0 - gn * gn).sqrt() * t, 0.0)
+    } else {
+        let (mut ic, mut is) = (0.0, 0.0);
+        for (xi, wi) in GL8 {
+            let tau = 0.5 * t * (1.0 + xi);
+            let (c, s) = small_cos_sin(phase(tau));
+            let w = if q.dg == 0.0 {
+                wi
+            } else {
+                let g = gn + q.dg * tau;
+                wi * (1.0 - g * g).sqrt()
+            };
+            ic += w * c;
+            is += w * s;
+        }
+        let cp = if q.dg == 0.0 {
+            (1.0 - gn * gn).sqrt()
+        } else {
+            1.0
+        };
+        (0.5 * t * cp * ic, 0.5 * t * cp * is)
+    };
+    let (ca, sa) = small_cos_sin(phase(t));
+    (
+        [
+            nd.x + nd.cos * ic - nd.sin * is,
+            nd.y + nd.sin * ic + nd.cos * is,
+        ],
+        nd.cos * ca - nd.sin * sa,
+        nd.sin * ca + nd.cos * sa,
+    )
 }
 
 impl Route {
@@ -181,7 +317,7 @@ impl Route {
             })
             .collect();
         let mut h = Vec::with_capacity(r.horizontal.len());
-        let (mut theta, mut x, mut y, mut a) = (0.0, 0.0, 0.0, 0.0);
+        let (mut theta, mut a) = (0.0_f64, 0.0);
         for (i, seg) in r.horizontal.iter().enumerate() {
             let len = seg.to - seg.from;
             let ((k0, d0), (k1, d1)) = if seg.kind == SegmentKind::Transition {
@@ -197,15 +333,10 @@ impl Route {
                 d0,
                 dd: (d1 - d0) / len,
                 theta0: theta,
-                x0: x,
-                y0: y,
                 a0: a,
                 uz: zero_crossing(k0, (k1 - k0) / len),
             };
-            let (dx, dy) = p.offset(len);
             theta = p.heading(len);
-            x += dx;
-            y += dy;
             a += abs_linear_integral(p.k0, p.dk, p.uz, len);
             h.push(p);
         }
@@ -245,14 +376,59 @@ impl Route {
                 }
             }
         }
+        let h_from: Vec<f64> = h.iter().map(|p| p.from).collect();
+        let v_from: Vec<f64> = v.iter().map(|p| p.from).collect();
+        // Stretches: the union of both piece lists' breaks; nodes so close that the heading
+        // changes by at most NODE_PHASE from a node to any point within half a spacing:
+        // |kn| t <= NODE_PHASE / 2 and |dk| t^2 / 2 <= NODE_PHASE / 2 for t <= spacing / 2.
+        let mut breaks: Vec<f64> = h_from.iter().chain(&v_from).copied().collect();
+        breaks.sort_by(f64::total_cmp);
+        breaks.dedup();
+        let mut stretches = Vec::with_capacity(breaks.len());
+        let mut nodes = Vec::new();
+        let (mut x, mut y) = (0.0, 0.0);
+        for (i, &from) in breaks.iter().enumerate() {
+            let to = breaks.get(i + 1).copied().unwrap_or(r.end).max(from);
+            let (hi, vi) = (bisect(&h_from, from), bisect(&v_from, from));
+            let (p, q) = (&h[hi], &v[vi]);
+            let k_max = (p.k0 + p.dk * (from - p.from))
+                .abs()
+                .max((p.k0 + p.dk * (to - p.from)).abs());
+            let spacing = NODE_MAX_SPACING
+                .min(NODE_PHASE / k_max)
+                .min(2.0 * (NODE_PHASE / p.dk.abs()).sqrt());
+            let last = ((to - from) / spacing).ceil().max(1.0) as usize;
+            let node_h = (to - from) / last as f64;
+            let node0 = nodes.len();
+            for j in 0..=last {
+                let s = from + j as f64 * node_h;
+                if j > 0 {
+                    let (dx, dy) = integrate(p, q, s - node_h, s);
+                    x += dx;
+                    y += dy;
+                }
+                let (sin, cos) = p.heading(s - p.from).sin_cos();
+                nodes.push(Node { s, x, y, cos, sin });
+            }
+            stretches.push(Stretch {
+                h: hi,
+                v: vi,
+                node0,
+                last,
+                node_h: if node_h > 0.0 { node_h } else { 1.0 },
+            });
+        }
         Route {
             start: r.start,
             end: r.end,
             cant_base: r.cant_base,
-            h_from: h.iter().map(|p| p.from).collect(),
+            h_from,
             h,
-            v_from: v.iter().map(|p| p.from).collect(),
+            v_from,
             v,
+            m_from: breaks,
+            stretches,
+            nodes,
         }
     }
 
@@ -312,11 +488,11 @@ impl Route {
         let (p, u) = self.vp(s);
         p.z0 + p.g0 * u + 0.5 * p.dg * u * u
     }
-    /// Plan position (x, y) of the centreline at s, m (origin and heading 0 at the start).
+    /// Plan position (x, y) of the centreline at s, m (origin and heading 0 at the start). The
+    /// chainage is the arc length in space: d(x, y)/ds = cos(pitch) (cos, sin)(heading).
     pub fn position(&self, s: f64) -> [f64; 2] {
-        let (p, u) = self.hp(s);
-        let (dx, dy) = p.offset(u);
-        [p.x0 + dx, p.y0 + dy]
+        let m = &self.stretches[bisect(&self.m_from, s)];
+        plan(m, &self.h[m.h], &self.v[m.v], &self.nodes, s).0
     }
     /// Rate of change of the curvature along the track at s, 1/m^2 (non-zero in transitions).
     pub fn curvature_rate(&self, s: f64) -> f64 {
@@ -339,6 +515,92 @@ impl Route {
             heading: self.heading(s),
             pitch: self.grade(s).asin(),
             roll: -self.cant_angle(s),
+        }
+    }
+
+    /// The track frame's kinematics at s: centreline point, rotation, Omega and dOmega/ds
+    /// (see [`FrameKinematics`]); a bisection search for the pieces.
+    pub fn kinematics(&self, s: f64) -> FrameKinematics {
+        self.kinematics_at(bisect(&self.m_from, s), s)
+    }
+
+    /// [`Route::kinematics`] with a lookup hint: O(1) when s moves little between calls.
+    /// The result is identical (bit for bit) to the unhinted one.
+    #[inline]
+    pub fn kinematics_hinted(&self, s: f64, hint: &mut RouteHint) -> FrameKinematics {
+        let mi = locate(&self.m_from, s, &mut hint.stretch);
+        self.kinematics_at(mi, s)
+    }
+
+    /// The frame R = Rz(heading) Ry(-pitch) Rx(roll) (pitch positive nose up, so the rotation
+    /// about y is by -pitch; roll = -cant angle). With the Euler rates psi', theta', phi' the
+    /// angular velocity per unit s in track axes is
+    /// Omega = (phi' + psi' sin theta, psi' sin phi cos theta - theta' cos phi,
+    /// psi' cos phi cos theta + theta' sin phi), and Omega' is its derivative along s, with
+    /// psi' = curvature, psi'' = curvature rate, theta = asin(grade), theta' = grade' / cos
+    /// theta, theta'' = grade'^2 grade / cos^3 theta, phi = -asin(D / b), phi' = -(D' / b) /
+    /// cos phi, phi'' = -(D' / b)^2 (D / b) / cos^3 phi (grade and cant are linear within a
+    /// piece, so their second derivatives vanish there).
+    #[inline]
+    fn kinematics_at(&self, mi: usize, s: f64) -> FrameKinematics {
+        let m = &self.stretches[mi];
+        let (p, vp) = (&self.h[m.h], &self.v[m.v]);
+        let u = s - p.from;
+        let ([x, y], cps, sps) = plan(m, p, vp, &self.nodes, s);
+        let w = s - vp.from;
+        let z = vp.z0 + vp.g0 * w + 0.5 * vp.dg * w * w;
+        // Pitch: sin = grade.
+        let g = vp.g0 + vp.dg * w;
+        let (sth, cth) = (g, (1.0 - g * g).sqrt());
+        let dth = vp.dg / cth;
+        let ddth = vp.dg * vp.dg * g / (cth * cth * cth);
+        // Roll = -cant angle: sin = -D / b.
+        let q = (p.d0 + p.dd * u) / self.cant_base;
+        let dq = p.dd / self.cant_base;
+        let (sph, cph) = (-q, (1.0 - q * q).sqrt());
+        let dph = -dq / cph;
+        let ddph = -dq * dq * q / (cph * cph * cph);
+        // Heading rates.
+        let kappa = p.k0 + p.dk * u;
+        let (dps, ddps) = (kappa, p.dk);
+
+        // R = Rz Ry(-theta) Rx(phi).
+        let rotation = [
+            [
+                cps * cth,
+                -cps * sth * sph - sps * cph,
+                -cps * sth * cph + sps * sph,
+            ],
+            [
+                sps * cth,
+                -sps * sth * sph + cps * cph,
+                -sps * sth * cph - cps * sph,
+            ],
+            [sth, cth * sph, cth * cph],
+        ];
+        let omega = [
+            dph + dps * sth,
+            dps * sph * cth - dth * cph,
+            dps * cph * cth + dth * sph,
+        ];
+        // d/ds of sin theta = cos theta theta', of cos theta = -sin theta theta', and alike
+        // for phi.
+        let omega_rate = [
+            ddph + ddps * sth + dps * cth * dth,
+            ddps * sph * cth + dps * (cph * dph * cth - sph * sth * dth) - ddth * cph
+                + dth * sph * dph,
+            ddps * cph * cth - dps * (sph * dph * cth + cph * sth * dth)
+                + ddth * sph
+                + dth * cph * dph,
+        ];
+        FrameKinematics {
+            position: [x, y, z],
+            rotation,
+            omega,
+            omega_rate,
+            curvature: kappa,
+            cant_angle: q.asin(),
+            grade: g,
         }
     }
 

@@ -208,3 +208,79 @@ fn locked_branch_carries_its_damping_between_the_envelopes() {
         }
     }
 }
+
+/// A displacement path through every branch: slack, loading, locked reversals inside the
+/// envelopes, unloading, the solid stop, both signs; with rates of both signs.
+fn wild_path() -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
+    let mut next = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut x = 0.0;
+    for k in 0..20_000 {
+        // A slow swing between -0.14 and +0.14 m (beyond the 0.1255 m travel) with steps of
+        // random size and sign superposed.
+        let base = 0.14 * (k as f64 * 2e-3).sin();
+        x = 0.7 * x + 0.3 * base + 4e-3 * (next() - 0.5);
+        out.push((x, 0.2 * (next() - 0.5)));
+    }
+    out
+}
+
+#[test]
+fn update_is_evaluate_then_commit() {
+    let g = gear();
+    let (mut a, mut b) = (GearState::default(), GearState::default());
+    let mut branches = [false; 4]; // slack, inside the travel (in tension), compression, stop
+    for (x, xd) in wild_path() {
+        let (f_eval, trial) = g.evaluate(&b, x, xd);
+        // evaluate only reads: a second call from the same state gives the same, bit for bit.
+        let again = g.evaluate(&b, x, xd);
+        assert_eq!(again.0.to_bits(), f_eval.to_bits());
+        assert_eq!(again.1, trial);
+        b = trial;
+        let f_upd = g.update(&mut a, x, xd);
+        assert_eq!(f_upd.to_bits(), f_eval.to_bits(), "x {x}");
+        assert_eq!(a, b);
+        let ax = x.abs();
+        branches[0] |= ax <= g.slack;
+        branches[1] |= x > g.slack && x < g.travel;
+        branches[2] |= x < -g.slack;
+        branches[3] |= ax > g.travel;
+    }
+    assert!(branches.iter().all(|&b| b), "path covers {branches:?}");
+}
+
+#[test]
+fn trial_evaluations_leave_the_committed_path_alone() {
+    // A Newton-like use: between commits, evaluate at far-off trial points (here +-5 cm
+    // around the accepted one). The accepted sequence's forces must equal those of the same
+    // path updated alone; had the trials committed, the locked force would have moved.
+    let g = gear();
+    let (mut alone, mut with_trials) = (GearState::default(), GearState::default());
+    let mut moved = 0;
+    for (x, xd) in wild_path() {
+        let f_alone = g.update(&mut alone, x, xd);
+        let mut scratch = with_trials;
+        for dx in [0.05, -0.05, 0.01] {
+            let _ = g.evaluate(&with_trials, x + dx, xd);
+            // The committing call at the same trial points would drift the state.
+            g.update(&mut scratch, x + dx, xd);
+        }
+        let f_trial = g.update(&mut with_trials, x, xd);
+        assert_eq!(f_alone.to_bits(), f_trial.to_bits());
+        let f_scratch = g.update(&mut scratch, x, xd);
+        if (f_scratch - f_alone).abs() > 1.0 {
+            moved += 1;
+        }
+    }
+    // The test can tell: committing the trials would have changed the force (> 1 N) often.
+    assert!(
+        moved > 100,
+        "committed trials moved the force only {moved} times"
+    );
+}

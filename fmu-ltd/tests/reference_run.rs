@@ -285,3 +285,34 @@ fn both_curves_inside_the_window_with_the_right_force_signs() {
     }
     let _ = rear;
 }
+
+/// FNV-1a over the bits of every recorded output (coupler forces, group s and v).
+fn outputs_digest(r: &Run) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |x: f64| {
+        for b in x.to_bits().to_le_bytes() {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    for (t, f) in &r.forces {
+        eat(*t);
+        f.iter().for_each(|&x| eat(x));
+    }
+    r.group.iter().flatten().for_each(|&x| eat(x));
+    h
+}
+
+#[test]
+fn reference_outputs_unchanged_bit_for_bit() {
+    // The digest of the 260 s run's outputs as computed before `DraftGear::update` became
+    // `evaluate` + commit (commit 456ece4, same data): a refactoring of the train's force path
+    // that changed any output in any bit fails here. Data changes that move the run record
+    // the new digest deliberately (with the figures they move).
+    let d = outputs_digest(run());
+    println!("outputs digest {d:#018x}");
+    assert_eq!(
+        d, 0x0567_bc91_6855_82bb,
+        "reference outputs changed: digest {d:#018x}"
+    );
+}
