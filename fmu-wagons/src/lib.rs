@@ -1,9 +1,12 @@
 //! WagonGroup: the multibody model of four heavy-haul wagons inside the train.
 //!
 //! Stages: `contact` (wheel-rail profiles, contact geometry, normal and creep forces), `data`
-//! (the wagon data file), more to come (`track`, `bodies`, `elements`, `pipeline`).
+//! (the wagon data file), `elements` (the bogie's force elements), `track` (track-following
+//! frames), `dynamics` (bodies in their frames, integrator, statics), `group` (the assembled
+//! four-wagon model).
 
 pub mod contact;
 pub mod data;
 pub mod dynamics;
+pub mod elements;
 pub mod track;
