@@ -39,8 +39,11 @@ fn lookup_does_not_allocate() {
     for k in 0..2000 {
         let y = -0.009 + 0.018 * (k as f64 / 2000.0);
         let yaw = -0.012 + 0.024 * ((k * 7 % 2000) as f64 / 2000.0);
-        let c = table.lookup(y, yaw);
-        sum += c.roll + c.left.main().contact_angle + c.right.primary().rolling_radius;
+        // beyond the +-8 mm of the table: an error, which allocates nothing either
+        match table.lookup(y, yaw) {
+            Ok(c) => sum += c.roll + c.left.main().contact_angle + c.right.primary().rolling_radius,
+            Err(_) => sum += 1.0,
+        }
     }
     let after = ALLOCATIONS.load(Ordering::SeqCst);
     assert!(sum.is_finite());

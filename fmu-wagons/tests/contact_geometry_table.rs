@@ -32,13 +32,13 @@ fn lookup_reproduces_nodes_and_interpolates_between() {
     let t = table(&g, 0.008, 0.0005, 0.02, 3);
     // at a node: the node itself
     let n = *t.node(20, 1); // y = +2 mm, yaw 0
-    let l = t.lookup(0.002, 0.0);
+    let l = t.lookup(0.002, 0.0).unwrap();
     assert!((l.roll - n.roll).abs() < 1e-15 && (l.left.main().y - n.left.main().y).abs() < 1e-15);
     // between nodes on the smooth tread part: linear interpolation error ~ (dy^2 / 8) f'' is
     // below 2 % of the node-to-node change of roll and dr here
     let y = 0.00225;
     let direct = g.solve(y, 0.0, 0.0).unwrap();
-    let l = t.lookup(y, 0.0);
+    let l = t.lookup(y, 0.0).unwrap();
     let step_roll = (t.node(21, 1).roll - t.node(20, 1).roll).abs();
     assert!(
         (l.roll - direct.roll).abs() < 0.02 * step_roll,
@@ -52,21 +52,34 @@ fn lookup_reproduces_nodes_and_interpolates_between() {
     assert!(
         (l.rolling_radius_difference() - direct.rolling_radius_difference()).abs() < 0.02 * step_dr
     );
-    // across the flange jump (6.0 -> 6.5 mm) no interpolated contact angle in between: the
-    // nearer node's point is used
-    let a = t.lookup(0.00620, 0.0).left.main().contact_angle;
-    let b = t.lookup(0.00630, 0.0).left.main().contact_angle;
+    // across the flange jump (6.0 -> 6.5 mm) no point with a contact angle interpolated between
+    // tread and flange: the tread point and the flange point are separate points, each with the
+    // angle of the nodes holding it and a gap that grows toward max_gap where it is absent
+    let max_gap = t.max_gap();
+    let mut prev_gaps: Option<(f64, f64)> = None;
+    for y in [0.00610, 0.00620, 0.00630, 0.00640] {
+        let w = t.lookup(y, 0.0).unwrap().left;
+        let (tread, flange) = (w.points[0], w.points[1]);
+        assert_eq!(w.count, 2, "y {y}: {w:?}");
+        assert!(
+            tread.contact_angle < 0.5 && flange.contact_angle > 1.0,
+            "y {y}: {w:?}"
+        );
+        assert!(tread.gap <= max_gap && flange.gap <= max_gap);
+        // the tread lifts off and the flange closes as y grows
+        if let Some((gt, gf)) = prev_gaps {
+            assert!(tread.gap > gt && flange.gap < gf, "y {y}: {w:?}");
+        }
+        prev_gaps = Some((tread.gap, flange.gap));
+    }
+    // outside the range: an error naming y, never a clamped value
+    let e = t.lookup(0.05, 0.0).unwrap_err();
     assert!(
-        (a - t.node(28, 1).left.main().contact_angle).abs() < 1e-15,
-        "{a}"
+        matches!(e, LookupError::OutsideTable { name: "y", .. }),
+        "{e}"
     );
-    assert!(
-        (b - t.node(29, 1).left.main().contact_angle).abs() < 1e-15,
-        "{b}"
-    );
-    // clamped outside the range
-    let c = t.lookup(0.05, 0.0);
-    assert!((c.roll - t.node(32, 1).roll).abs() < 1e-15);
+    assert!(t.lookup(0.0, 0.03).is_err());
+    assert!(t.lookup(f64::NAN, 0.0).is_err());
 }
 
 #[test]
@@ -74,7 +87,7 @@ fn yaw_rows_interpolate_the_contact_lead() {
     let g = manchester(SearchSettings::default());
     let t = table(&g, 0.003, 0.0005, 0.02, 3);
     let direct = g.solve(0.001, 0.01, 0.0).unwrap();
-    let l = t.lookup(0.001, 0.01);
+    let l = t.lookup(0.001, 0.01).unwrap();
     // the lead is ~ r tan(delta) sin(psi): linear in yaw to O(psi^3), so the midpoint of the
     // yaw rows is within 1 % of the direct solution
     let (a, b) = (l.left.primary().x, direct.left.primary().x);
@@ -136,7 +149,7 @@ fn convergence_study() {
         let mut e_roll = Vec::new();
         let mut e_angle = Vec::new();
         for (y, d) in probe.iter().zip(&direct) {
-            let l = t.lookup(*y, 0.0);
+            let l = t.lookup(*y, 0.0).unwrap();
             e_dr.push((l.rolling_radius_difference() - d.rolling_radius_difference()).abs());
             e_roll.push((l.roll - d.roll).abs());
             e_angle.push((l.left.primary().contact_angle - d.left.primary().contact_angle).abs());
@@ -204,4 +217,61 @@ fn equivalent_conicity_of_a_cone_is_its_slope() {
         assert!(secant_conicity(&t, bad).is_nan(), "amplitude {bad}");
     }
     assert!(equivalent_conicity(&t, 0.004).is_finite());
+}
+
+#[test]
+fn lookups_refuse_the_flange_climb_and_the_outside_instead_of_clamping() {
+    let g = manchester(SearchSettings::default());
+    let mu: f64 = 0.3;
+    let settings = TableSettings {
+        y_max: 0.024,
+        dy: 0.0005,
+        yaw_max: 0.04,
+        yaw_nodes: 3,
+        jump: 2e-3,
+    };
+    let t = ContactTable::build_with_climb(&g, settings, mu.atan()).unwrap();
+    let j = t.yaw_zero_index();
+    let ([right, left], [climbs_r, climbs_l]) = t.flange_climb_limits(j);
+    assert!(climbs_r && climbs_l, "{right} {left}");
+    // S1002 on UIC60: flange contact from 6.3 mm at 67 deg, the contact angle then falls as
+    // the flange runs up the gauge corner, to atan(0.3) = 16.7 deg near 20 mm
+    assert!(left > 0.015 && left < 0.024, "left limit {left}");
+    eprintln!("flange-climb limit at yaw 0, mu {mu}: {left} m");
+    // symmetric profiles, yaw 0: the same limit on both sides (bisection to 1e-7 m)
+    assert!((left + right).abs() < 1e-6, "{left} {right}");
+    // independent: the direct solution at the limit has the contact angle atan(mu) (the
+    // bisection brackets it within 1e-7 m, where the angle changes by ~3e-3 rad/mm)
+    let c = g.solve(left, 0.0, 0.0).unwrap();
+    let d = c.left.primary().contact_angle;
+    assert!((d - mu.atan()).abs() < 1e-3, "angle at the limit {d}");
+    let inside = g.solve(left - 1e-4, 0.0, 0.0).unwrap();
+    assert!(inside.left.primary().contact_angle > mu.atan());
+    // lookups: inside fine, at and beyond the limit a flange climb naming the wheel
+    assert!(t.lookup(left - 1e-6, 0.0).is_ok());
+    for (y, side) in [
+        (left, Side::Left),
+        (0.0239, Side::Left),
+        (right, Side::Right),
+    ] {
+        match t.lookup(y, 0.0) {
+            Err(LookupError::FlangeClimb { side: s, limit, .. }) => {
+                assert_eq!(s, side);
+                assert!(limit.abs() <= y.abs());
+            }
+            other => panic!("y {y}: {other:?}"),
+        }
+    }
+    // the yaw range reaches +-40 mrad (no clamp at 20 mrad any more): the lead at 30 mrad
+    // interpolated between the 0 and 40 mrad rows matches the direct solution (lead ~ sin psi)
+    let l = t.lookup(0.001, 0.03).unwrap();
+    let direct = g.solve(0.001, 0.03, 0.0).unwrap();
+    let (a, b) = (l.left.primary().x, direct.left.primary().x);
+    assert!((a - b).abs() < 0.01 * b.abs(), "lead {a} vs {b}");
+    let e = t.lookup(0.001, 0.041).unwrap_err();
+    assert!(
+        matches!(e, LookupError::OutsideTable { name: "yaw", .. }),
+        "{e}"
+    );
+    assert!(e.to_string().contains("yaw = 0.041"), "{e}");
 }

@@ -21,13 +21,13 @@ fn settings() -> ContactSettings {
     ContactSettings::from_toml_section(&fixture_text(), "tests/data/contact.toml").unwrap()
 }
 
-/// The fixture with a coarser table (test time: 0.25 mm, 5 yaw rows, +-12 mm): the
+/// The fixture with a coarser table (test time: 0.25 mm, 5 yaw rows, +-24 mm): the
 /// interpolation is not what these tests check. Built once for all tests of this file.
 fn model() -> (&'static WheelsetContactModel, ContactSettings) {
     static MODEL: OnceLock<(WheelsetContactModel, ContactSettings)> = OnceLock::new();
     let (m, s) = MODEL.get_or_init(|| {
         let mut s = settings();
-        s.table.y_max = 0.012;
+        s.table.y_max = 0.024;
         s.table.dy = 2.5e-4;
         s.table.yaw_nodes = 5;
         (
@@ -106,7 +106,7 @@ fn centred_wheelset_pressed_down_carries_the_hertz_load() {
 
 /// A yawed wheelset in flange contact on the left rail, pressed 120 um into the rails.
 fn flanging(m: &WheelsetContactModel, y: f64, yaw: f64) -> (WheelsetContact, WheelsetPose) {
-    let c = m.table().lookup(y, yaw);
+    let c = m.table().lookup(y, yaw).unwrap();
     let pose = WheelsetPose {
         y,
         z: c.z - 120e-6,
@@ -271,6 +271,13 @@ fn bad_input_names_the_input_and_the_table_range() {
         e.to_string().contains("pose.yaw") && !e.is_flange_climb(),
         "{e}"
     );
+    // a flange climb is a result, naming the wheel; a pose within the limit is not
+    for (y, wheel) in [(0.0235, "left"), (-0.0235, "right")] {
+        let e = m
+            .evaluate(&WheelsetPose { y, ..pose }, &rolling(20.0), 0.0, f64::NAN)
+            .unwrap_err();
+        assert!(e.is_flange_climb() && e.to_string().contains(wheel), "{e}");
+    }
     let mut bad = rolling(20.0);
     bad.yaw_rate = f64::INFINITY;
     let e = m.evaluate(&pose, &bad, 0.0, f64::NAN).unwrap_err();

@@ -1001,20 +1001,107 @@ impl Default for TableSettings {
     }
 }
 
+/// Why a table lookup has no result. [`LookupError::FlangeClimb`] is a result of the pose (a
+/// derailment), the others are inputs outside what the table covers.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum LookupError {
+    /// A non-finite lateral shift or yaw.
+    #[error("{name} = {value} is not finite")]
+    NotFinite { name: &'static str, value: f64 },
+    /// A lateral shift or yaw outside the tabulated range.
+    #[error("{name} = {value} is outside the contact table [{min}, {max}]")]
+    OutsideTable {
+        name: &'static str,
+        value: f64,
+        min: f64,
+        max: f64,
+    },
+    /// The shift is at or beyond the flange-climb limit of the table at this yaw.
+    #[error(
+        "flange climb: the {} wheel at y = {y} m (yaw {yaw} rad) is at or beyond the \
+         flange-climb limit y = {limit} m",
+        .side.name()
+    )]
+    FlangeClimb {
+        side: Side,
+        y: f64,
+        yaw: f64,
+        limit: f64,
+    },
+}
+
 /// The contact geometry tabulated over lateral shift and yaw, interpolated without allocation.
+///
+/// Every node keeps, per wheel, the touching point and a second local gap minimum up to the
+/// search's `two_point_tolerance` (`max_gap`) with its gap. [`Self::lookup`] interpolates each
+/// point over the corner nodes that hold it (a point is the same point at two nodes when its
+/// wheel coordinate moves by at most `jump`); at a corner where a point is absent its gap counts
+/// as `max_gap`, so a point appears or vanishes with its gap at `max_gap` and the gaps (hence
+/// the forces of a penetration model, for approaches below `max_gap`) are continuous in y and
+/// yaw. With a flange-climb angle ([`Self::build_with_climb`]) each yaw row also has its
+/// flange-climb limits, beyond which the lookup reports a climb instead of a geometry.
 #[derive(Debug, Clone)]
 pub struct ContactTable {
     settings: TableSettings,
     ny: usize,
     dyaw: f64,
     nodes: Vec<WheelsetContact>,
+    /// per yaw row: flange-climb limits [right (<= 0), left (>= 0)] (m); +-y_max where none
+    climb: Vec<[f64; 2]>,
+    /// per yaw row and side [right, left]: whether the limit is a climb (not the table's end)
+    climbs: Vec<[bool; 2]>,
+    /// per yaw row: the computed node indices [first, last]
+    computed: Vec<[usize; 2]>,
+    /// gap that an absent point counts as (m): the search's two-point tolerance
+    max_gap: f64,
+}
+
+/// A point of one wheel collected from the corner nodes during interpolation.
+#[derive(Clone, Copy, Default)]
+struct Cluster {
+    s_ref: f64,
+    sum: ContactPoint,
+    weight: f64,
+    corners: u8,
 }
 
 impl ContactTable {
-    /// Solves the geometry on every node (continuation from y = 0 outward for each yaw).
+    /// Solves the geometry on every node (continuation from y = 0 outward for each yaw). No
+    /// flange-climb detection: the limits are the table's range.
     pub fn build(
         geometry: &WheelsetGeometry,
         settings: TableSettings,
+    ) -> Result<Self, GeometryError> {
+        Self::build_impl(geometry, settings, None)
+    }
+
+    /// As [`Self::build`], also finding each yaw row's flange-climb limits: going outward, once
+    /// the flanging wheel (left for y > 0) has touched with a contact angle above twice
+    /// `climb_angle` (on its flange), the first shift at which its contact angle has fallen to
+    /// `climb_angle` (rad): its contact point has run off the flank toward the flange tip
+    /// (bisection between the nodes to 1e-7 m). With `climb_angle = atan(mu)` that is where
+    /// Nadal's limit `(tan d - mu) / (1 + mu tan d)` reaches 0: the flange holds no lateral force
+    /// any more. A shift where the wheel finds no contact at all ends the row the same way.
+    /// Nodes are solved up to one node past the largest limit of all rows.
+    pub fn build_with_climb(
+        geometry: &WheelsetGeometry,
+        settings: TableSettings,
+        climb_angle: f64,
+    ) -> Result<Self, GeometryError> {
+        if !(climb_angle > 0.0 && climb_angle < 0.7) {
+            return Err(GeometryError::Parameter {
+                name: "flange-climb angle",
+                value: climb_angle,
+                message: "must lie in (0, 0.7) rad (atan of the friction coefficient)",
+            });
+        }
+        Self::build_impl(geometry, settings, Some(climb_angle))
+    }
+
+    fn build_impl(
+        geometry: &WheelsetGeometry,
+        settings: TableSettings,
+        climb_angle: Option<f64>,
     ) -> Result<Self, GeometryError> {
         check_positive("y_max", settings.y_max)?;
         check_positive("dy", settings.dy)?;
@@ -1044,7 +1131,13 @@ impl ContactTable {
         } else {
             0.0
         };
+        let y_of = |i: usize| node_coordinate(i as f64 - half as f64, settings.dy);
         let mut nodes = vec![WheelsetContact::default(); ny * nyaw];
+        let mut climb = vec![[-settings.y_max, settings.y_max]; nyaw];
+        let mut climbs = vec![[false; 2]; nyaw];
+        let mut computed = vec![[0, ny - 1]; nyaw];
+        // the last solved node in each direction, per row
+        let mut reach = vec![[half, half]; nyaw];
         for j in 0..nyaw {
             let yaw = if nyaw > 1 {
                 -settings.yaw_max + j as f64 * dyaw
@@ -1053,22 +1146,80 @@ impl ContactTable {
             };
             let centre = geometry.solve(0.0, yaw, 0.0)?;
             nodes[j * ny + half] = centre;
-            for dir in [1i64, -1] {
+            for (d, dir) in [(0usize, -1i64), (1, 1)] {
+                let side = if dir > 0 { Side::Left } else { Side::Right };
                 let mut guess = centre.roll;
+                let mut on_flange = false;
+                let mut prev_y = 0.0;
                 for k in 1..=half {
                     let i = (half as i64 + dir * k as i64) as usize;
-                    let y = node_coordinate(i as f64 - half as f64, settings.dy);
-                    let sol = geometry.solve(y, yaw, guess)?;
+                    let y = y_of(i);
+                    let sol = match geometry.solve(y, yaw, guess) {
+                        Ok(sol) => sol,
+                        Err(GeometryError::NoContact { .. }) if climb_angle.is_some() => {
+                            // the wheel has run off the rail: the row ends at the last node
+                            climb[j][d] = prev_y;
+                            climbs[j][d] = true;
+                            break;
+                        }
+                        Err(e) => return Err(e),
+                    };
                     guess = sol.roll;
                     nodes[j * ny + i] = sol;
+                    reach[j][d] = i;
+                    if let Some(angle) = climb_angle {
+                        let delta = sol.wheel(side).primary().contact_angle;
+                        if delta > 2.0 * angle {
+                            on_flange = true;
+                        }
+                        if on_flange && delta <= angle {
+                            climb[j][d] = climb_bisection(geometry, side, yaw, prev_y, y, angle);
+                            climbs[j][d] = true;
+                            break;
+                        }
+                    }
+                    prev_y = y;
                 }
             }
+        }
+        if climb_angle.is_some() {
+            // extend every row to one node past the largest limit of all rows (the lookup
+            // interpolates the limit between yaw rows and needs both rows' nodes)
+            let far = |d: usize| climb.iter().map(|c| c[d].abs()).fold(0.0, f64::max);
+            for (d, dir) in [(0usize, -1i64), (1, 1)] {
+                let need = ((far(d) / settings.dy).ceil() as usize + 1).min(half);
+                for j in 0..nyaw {
+                    let yaw = nodes[j * ny + half].yaw;
+                    let mut last = reach[j][d];
+                    let mut guess = nodes[j * ny + last].roll;
+                    while last.abs_diff(half) < need {
+                        let i = (last as i64 + dir) as usize;
+                        match geometry.solve(y_of(i), yaw, guess) {
+                            Ok(sol) => {
+                                guess = sol.roll;
+                                nodes[j * ny + i] = sol;
+                                last = i;
+                            }
+                            Err(GeometryError::NoContact { .. }) => break,
+                            Err(e) => return Err(e),
+                        }
+                    }
+                    reach[j][d] = last;
+                }
+            }
+        }
+        for j in 0..nyaw {
+            computed[j] = [reach[j][0], reach[j][1]];
         }
         Ok(Self {
             settings,
             ny,
             dyaw,
             nodes,
+            climb,
+            climbs,
+            computed,
+            max_gap: geometry.settings().two_point_tolerance,
         })
     }
 
@@ -1082,7 +1233,8 @@ impl ContactTable {
         (0..self.ny).map(move |i| node_coordinate(i as f64 - half, self.settings.dy))
     }
 
-    /// The node at lateral index `i` (0 = -y_max) and yaw index `j` (0 = -yaw_max).
+    /// The node at lateral index `i` (0 = -y_max) and yaw index `j` (0 = -yaw_max). Beyond a
+    /// row's flange-climb limit nodes may be unsolved (default values).
     pub fn node(&self, i: usize, j: usize) -> &WheelsetContact {
         &self.nodes[j * self.ny + i]
     }
@@ -1092,23 +1244,97 @@ impl ContactTable {
         self.settings.yaw_nodes / 2
     }
 
-    /// Interpolated geometry at lateral shift `y` (m) and yaw `yaw` (rad); both are clamped to the
-    /// table's range. Bilinear in continuous parts; across a jump of a contact point (or a change
-    /// of the number of points) the nearest node's point is used.
-    pub fn lookup(&self, y: f64, yaw: f64) -> WheelsetContact {
+    /// Flange-climb limits of yaw row `j` (m): `[right, left]`, the shifts at which the right
+    /// (y < 0) and left (y > 0) wheel climbs; each with whether it is a climb (`true`) or only the
+    /// table's end (`false`, then it is `-+y_max`).
+    pub fn flange_climb_limits(&self, j: usize) -> ([f64; 2], [bool; 2]) {
+        (self.climb[j], self.climbs[j])
+    }
+
+    /// The gap a point absent at a corner node counts as in the interpolation (m).
+    pub fn max_gap(&self) -> f64 {
+        self.max_gap
+    }
+
+    /// Interpolated geometry at lateral shift `y` (m) and yaw `yaw` (rad). Roll and height are
+    /// bilinear; each contact point is interpolated over the corners that hold it, its gap
+    /// counting `max_gap` at a corner without it (see the type's doc). Outside the table, or at
+    /// or beyond the flange-climb limit (interpolated linearly between the yaw rows), an error:
+    /// never a clamped value.
+    pub fn lookup(&self, y: f64, yaw: f64) -> Result<WheelsetContact, LookupError> {
         let s = &self.settings;
-        let half = (self.ny / 2) as f64;
-        let fy = (y.clamp(-s.y_max, s.y_max) / s.dy + half).clamp(0.0, (self.ny - 1) as f64);
-        let i0 = (fy.floor() as usize).min(self.ny - 2);
-        let wy = fy - i0 as f64;
+        for (name, value) in [("y", y), ("yaw", yaw)] {
+            if !value.is_finite() {
+                return Err(LookupError::NotFinite { name, value });
+            }
+        }
+        let yaw_limit = s.yaw_max * (1.0 + 1e-12);
+        if yaw.abs() > yaw_limit || (s.yaw_nodes == 1 && s.yaw_max == 0.0 && yaw != 0.0) {
+            return Err(LookupError::OutsideTable {
+                name: "yaw",
+                value: yaw,
+                min: -s.yaw_max,
+                max: s.yaw_max,
+            });
+        }
         let (j0, wyaw, nyaw) = if s.yaw_nodes > 1 {
-            let fj = ((yaw.clamp(-s.yaw_max, s.yaw_max) + s.yaw_max) / self.dyaw)
-                .clamp(0.0, (s.yaw_nodes - 1) as f64);
+            let fj = ((yaw + s.yaw_max) / self.dyaw).clamp(0.0, (s.yaw_nodes - 1) as f64);
             let j0 = (fj.floor() as usize).min(s.yaw_nodes - 2);
             (j0, fj - j0 as f64, 2)
         } else {
             (0, 0.0, 1)
         };
+        // flange-climb limits at this yaw
+        let lerp = |d: usize| {
+            if nyaw == 1 {
+                self.climb[j0][d]
+            } else {
+                (1.0 - wyaw) * self.climb[j0][d] + wyaw * self.climb[j0 + 1][d]
+            }
+        };
+        let climbs = |d: usize| self.climbs[j0][d] || (nyaw == 2 && self.climbs[j0 + 1][d]);
+        let (lim_r, lim_l) = (lerp(0), lerp(1));
+        if climbs(1) && y >= lim_l {
+            return Err(LookupError::FlangeClimb {
+                side: Side::Left,
+                y,
+                yaw,
+                limit: lim_l,
+            });
+        }
+        if climbs(0) && y <= lim_r {
+            return Err(LookupError::FlangeClimb {
+                side: Side::Right,
+                y,
+                yaw,
+                limit: lim_r,
+            });
+        }
+        if y.abs() > s.y_max * (1.0 + 1e-12) {
+            return Err(LookupError::OutsideTable {
+                name: "y",
+                value: y,
+                min: -s.y_max,
+                max: s.y_max,
+            });
+        }
+        let half = (self.ny / 2) as f64;
+        let fy = (y / s.dy + half).clamp(0.0, (self.ny - 1) as f64);
+        let i0 = (fy.floor() as usize).min(self.ny - 2);
+        let wy = fy - i0 as f64;
+        for dj in 0..nyaw {
+            let [first, last] = self.computed[j0 + dj];
+            if i0 < first || i0 + 1 > last {
+                // only reachable next to a climb limit whose neighbouring row ends earlier
+                let side = if y > 0.0 { Side::Left } else { Side::Right };
+                return Err(LookupError::FlangeClimb {
+                    side,
+                    y,
+                    yaw,
+                    limit: if y > 0.0 { lim_l } else { lim_r },
+                });
+            }
+        }
         // corner nodes and weights
         let mut corners: [(&WheelsetContact, f64); 4] = [(&self.nodes[0], 0.0); 4];
         let mut nc = 0;
@@ -1127,41 +1353,115 @@ impl ContactTable {
             }
         }
         let corners = &corners[..nc];
-        let nearest = (0..nc).fold(0, |b, k| if corners[k].1 > corners[b].1 { k } else { b });
-        let reference = corners[nearest].0;
         let mut out = WheelsetContact {
             y,
             yaw,
-            ..*reference
+            ..Default::default()
         };
         out.roll = corners.iter().map(|(n, w)| n.roll * w).sum();
         out.z = corners.iter().map(|(n, w)| n.z * w).sum();
         for side in [Side::Left, Side::Right] {
-            let refw = reference.wheel(side);
-            let mut wheel = *refw;
-            for slot in 0..refw.count {
-                let rp = &refw.points[slot];
-                let mut acc = ContactPoint::default();
-                for (n, w) in corners {
-                    let nw = n.wheel(side);
-                    let p = if nw.count == refw.count
-                        && (nw.points[slot].s_wheel - rp.s_wheel).abs() <= s.jump
-                    {
-                        &nw.points[slot]
-                    } else {
-                        rp
-                    };
-                    acc = acc.add_scaled(p, *w);
-                }
-                wheel.points[slot] = acc;
-            }
+            let wheel = self.interpolate_wheel(side, corners);
             match side {
                 Side::Left => out.left = wheel,
                 Side::Right => out.right = wheel,
             }
         }
-        out
+        Ok(out)
     }
+
+    /// One wheel's points from the corner nodes (see [`Self::lookup`]).
+    fn interpolate_wheel(&self, side: Side, corners: &[(&WheelsetContact, f64)]) -> WheelContact {
+        const MAX_CLUSTERS: usize = 4;
+        let jump = self.settings.jump;
+        let mut clusters = [Cluster::default(); MAX_CLUSTERS];
+        let mut n = 0;
+        for (ci, (node, w)) in corners.iter().enumerate() {
+            let bit = 1u8 << ci;
+            for p in node.wheel(side).points() {
+                // the nearest cluster within `jump` that has no point of this corner yet
+                let mut best: Option<usize> = None;
+                for (k, c) in clusters[..n].iter().enumerate() {
+                    let d = (p.s_wheel - c.s_ref).abs();
+                    if c.corners & bit == 0
+                        && d <= jump
+                        && best.is_none_or(|b| d < (p.s_wheel - clusters[b].s_ref).abs())
+                    {
+                        best = Some(k);
+                    }
+                }
+                let k = match best {
+                    Some(k) => k,
+                    None if n < MAX_CLUSTERS => {
+                        clusters[n].s_ref = p.s_wheel;
+                        n += 1;
+                        n - 1
+                    }
+                    None => continue,
+                };
+                let c = &mut clusters[k];
+                c.sum = c.sum.add_scaled(p, *w);
+                c.weight += w;
+                c.corners |= bit;
+            }
+        }
+        // the interpolated points: mean over the corners holding them, the gap with max_gap at
+        // the others; drop those without weight (present only at zero-weight corners)
+        let mut pts = [ContactPoint::default(); MAX_CLUSTERS];
+        let mut m = 0;
+        for c in &clusters[..n] {
+            if c.weight <= 0.0 {
+                continue;
+            }
+            let mut p = ContactPoint::default().add_scaled(&c.sum, 1.0 / c.weight);
+            p.gap = c.sum.gap + (1.0 - c.weight).max(0.0) * self.max_gap;
+            pts[m] = p;
+            m += 1;
+        }
+        // keep the two smallest gaps (a third point would need three minima within max_gap)
+        pts[..m].sort_by(|a, b| a.gap.total_cmp(&b.gap));
+        let count = m.min(2);
+        let mut wheel = WheelContact {
+            count,
+            points: [
+                pts[0],
+                if count == 2 {
+                    pts[1]
+                } else {
+                    ContactPoint::default()
+                },
+            ],
+        };
+        if count == 2 && wheel.points[1].s_wheel > wheel.points[0].s_wheel {
+            wheel.points.swap(0, 1);
+        }
+        wheel
+    }
+}
+
+/// The shift in `(y_in, y_out]` (m) at which the `side` wheel's contact angle falls to `angle`
+/// (rad), by bisection to 1e-7 m.
+fn climb_bisection(
+    geometry: &WheelsetGeometry,
+    side: Side,
+    yaw: f64,
+    y_in: f64,
+    y_out: f64,
+    angle: f64,
+) -> f64 {
+    let (mut a, mut b) = (y_in, y_out);
+    let mut guess = geometry.solve(a, yaw, 0.0).map_or(0.0, |c| c.roll);
+    while (b - a).abs() > 1e-7 {
+        let m = 0.5 * (a + b);
+        match geometry.solve(m, yaw, guess) {
+            Ok(c) if c.wheel(side).primary().contact_angle > angle => {
+                a = m;
+                guess = c.roll;
+            }
+            _ => b = m,
+        }
+    }
+    b
 }
 
 impl ContactPoint {
@@ -1185,7 +1485,7 @@ impl ContactPoint {
 /// Equivalent conicity at amplitude `a` (m) by harmonic linearisation of the rolling-radius
 /// difference of the table's yaw-0 row: `lambda_e = 1/(pi a) * int_0^{2 pi} dr(a sin th)/2 sin th
 /// d th` (the first-harmonic describing function of `dr(y) / 2`; equals lambda for a cone).
-/// NaN unless `0 < amplitude <= y_max` of the table (beyond it the lookup would clamp).
+/// NaN unless `0 < amplitude <= y_max` of the table (and below its flange-climb limits).
 pub fn equivalent_conicity(table: &ContactTable, amplitude: f64) -> f64 {
     if !amplitude_in_table(table, amplitude) {
         return f64::NAN;
@@ -1194,9 +1494,10 @@ pub fn equivalent_conicity(table: &ContactTable, amplitude: f64) -> f64 {
     let mut sum = 0.0;
     for k in 0..n {
         let th = (k as f64 + 0.5) * std::f64::consts::TAU / n as f64;
-        let dr = table
-            .lookup(amplitude * th.sin(), 0.0)
-            .rolling_radius_difference();
+        let Ok(c) = table.lookup(amplitude * th.sin(), 0.0) else {
+            return f64::NAN;
+        };
+        let dr = c.rolling_radius_difference();
         sum += 0.5 * dr * th.sin();
     }
     sum * (std::f64::consts::TAU / n as f64) / (std::f64::consts::PI * amplitude)
@@ -1212,7 +1513,9 @@ pub fn secant_conicity(table: &ContactTable, amplitude: f64) -> f64 {
     if !amplitude_in_table(table, amplitude) {
         return f64::NAN;
     }
-    table.lookup(amplitude, 0.0).rolling_radius_difference() / (2.0 * amplitude)
+    table.lookup(amplitude, 0.0).map_or(f64::NAN, |c| {
+        c.rolling_radius_difference() / (2.0 * amplitude)
+    })
 }
 
 /// Smallest lateral shift `y` in `(0, y_search]` (m) at which the left wheel touches the rail with

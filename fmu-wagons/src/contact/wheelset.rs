@@ -33,7 +33,7 @@ use super::creep::{
     Creepages, KalkerTable, PointForces, WheelSide, WheelsetMotion, MAX_POINTS,
 };
 use super::geometry::{
-    ContactTable, GeometryError, SearchSettings, Side, TableSettings, TrackWheelset,
+    ContactTable, GeometryError, LookupError, SearchSettings, Side, TableSettings, TrackWheelset,
     WheelsetContact, WheelsetGeometry,
 };
 use super::hertz::{ContactModulus, HertzError, HertzTable, RelativeCurvatures};
@@ -122,8 +122,9 @@ impl ContactSettings {
 #[derive(Debug, thiserror::Error)]
 pub enum ContactError {
     /// The wheelset's lateral shift is at or beyond the flange-climb limit of the table (the
-    /// shift at which the flanging wheel's contact point passes the steepest point of its
-    /// flange): a derailment by flange climb.
+    /// shift at which the flanging wheel's contact point has run up its flange to a contact
+    /// angle of atan(mu), where Nadal's limit reaches 0; [`ContactTable::build_with_climb`]): a
+    /// derailment by flange climb.
     #[error(
         "flange climb: the {wheel} wheel at y = {y} m (yaw {yaw} rad) is at or beyond the \
          flange-climb limit y = {limit} m"
@@ -315,7 +316,10 @@ impl WheelsetContactModel {
         let wheel = read_profile(&join(base_dir, &settings.wheel_profile))?;
         let rail = read_profile(&join(base_dir, &settings.rail_profile))?;
         let geometry = WheelsetGeometry::new(&wheel, &rail, settings.track, settings.search)?;
-        let table = ContactTable::build(&geometry, settings.table)?;
+        // the flange can hold no lateral force once its contact angle is below atan(mu)
+        // (Nadal's limit reaches 0 there): the flange-climb limit of the table
+        let climb_angle = settings.material.friction.atan();
+        let table = ContactTable::build_with_climb(&geometry, settings.table, climb_angle)?;
         let hertz = HertzTable::new(settings.hertz.max_ratio, settings.hertz.intervals)?;
         let modulus = ContactModulus::identical(
             settings.material.young_modulus,
@@ -481,26 +485,38 @@ impl WheelsetContactModel {
         Ok(out)
     }
 
-    /// The rigid contact geometry at (y, yaw), refusing a pose outside the table.
+    /// The rigid contact geometry at (y, yaw): the table's errors with the pose's names.
     fn lookup(&self, y: f64, yaw: f64) -> Result<WheelsetContact, ContactError> {
-        let s = self.table.settings();
-        if yaw.abs() > s.yaw_max {
-            return Err(ContactError::OutsideTable {
-                name: "pose.yaw",
-                value: yaw,
-                min: -s.yaw_max,
-                max: s.yaw_max,
-            });
-        }
-        if y.abs() > s.y_max {
-            return Err(ContactError::OutsideTable {
-                name: "pose.y",
-                value: y,
-                min: -s.y_max,
-                max: s.y_max,
-            });
-        }
-        Ok(self.table.lookup(y, yaw))
+        let name = |n: &'static str| if n == "y" { "pose.y" } else { "pose.yaw" };
+        self.table.lookup(y, yaw).map_err(|e| match e {
+            LookupError::NotFinite { name: n, value } => ContactError::NotFinite {
+                name: name(n),
+                value,
+            },
+            LookupError::OutsideTable {
+                name: n,
+                value,
+                min,
+                max,
+            } => ContactError::OutsideTable {
+                name: name(n),
+                value,
+                min,
+                max,
+            },
+            LookupError::FlangeClimb {
+                side,
+                y,
+                yaw,
+                limit,
+            } => ContactError::FlangeClimb {
+                side,
+                wheel: side.name(),
+                y,
+                yaw,
+                limit,
+            },
+        })
     }
 }
 
