@@ -421,8 +421,9 @@ impl Train {
                 st.f_coupler[c] = self.gear.update(&mut st.gears[c], x, xd);
             }
             for i in [r - 1, f + 1] {
+                // The neighbours may be the train's ends (group.rear = 2, front = n - 1).
                 let ahead = if i + 1 < self.n { st.f_coupler[i] } else { 0.0 };
-                let behind = st.f_coupler[i - 1];
+                let behind = if i > 0 { st.f_coupler[i - 1] } else { 0.0 };
                 st.f_net[i] = st.f_traction[i]
                     + st.f_brake[i]
                     + st.f_running[i]

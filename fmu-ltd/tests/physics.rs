@@ -255,3 +255,47 @@ fn traction_and_dynamic_brake_curves() {
     assert_eq!(s.notch(145.0), -2.0);
     assert_eq!(s.notch(300.0), -4.0);
 }
+
+#[test]
+fn external_group_next_to_the_tail_runs() {
+    // group.rear = 2: the rear neighbour is the tail vehicle, which has no coupler behind it
+    // (the boundary update once indexed coupler -1 there). The driven group at constant speed
+    // from the standalone start: the boundary forces stay finite and the tail wagon is pulled
+    // along (tension in coupler 1 once the group has moved ahead of it).
+    let text = common::reference_text().replacen(
+        "group = { rear = 117, front = 120 }",
+        "group = { rear = 2, front = 5 }",
+        1,
+    );
+    let sc = fmu_ltd::Scenario::parse(&text, "rear2.toml").expect("valid scenario");
+    let mut t = Train::new(&sc, true, 0.0, None);
+    let (r, f) = (t.group_rear, t.group_front);
+    assert_eq!((r, f), (1, 4));
+    let mut m = fmu_ltd::GroupMotion {
+        rear_s: t.state.s[r],
+        rear_v: 18.6,
+        front_s: t.state.s[f],
+        front_v: 18.6,
+    };
+    let h = 1e-3;
+    let mut f_max: f64 = 0.0;
+    let v_tail0 = t.state.v[0];
+    for _ in 0..2000 {
+        t.set_group_motion(m);
+        t.advance(h, MAX_STEP).unwrap();
+        m.rear_s += m.rear_v * h;
+        m.front_s += m.front_v * h;
+        f_max = f_max.max(t.state.f_coupler[0]);
+    }
+    let f0 = t.state.f_coupler[0];
+    assert!(f0.is_finite() && f_max > 1e4, "coupler 1: max {f_max} N");
+    assert!(
+        t.state.v[0] > v_tail0 + 0.05,
+        "tail wagon pulled along: {} m/s",
+        t.state.v[0]
+    );
+    // The tail wagon's net force is just that coupler's pull less its own resistances.
+    let st = &t.state;
+    let own = st.f_traction[0] + st.f_brake[0] + st.f_running[0] + st.f_curving[0] + st.f_grade[0];
+    assert!((st.f_net[0] - (f0 + own)).abs() < 1e-9 * f0.abs().max(1.0));
+}

@@ -305,14 +305,15 @@ fn outputs_digest(r: &Run) -> u64 {
 
 #[test]
 fn reference_outputs_unchanged_bit_for_bit() {
-    // The digest of the 260 s run's outputs as computed before `DraftGear::update` became
-    // `evaluate` + commit (commit 456ece4, same data): a refactoring of the train's force path
-    // that changed any output in any bit fails here. Data changes that move the run record
-    // the new digest deliberately (with the figures they move).
+    // The digest of the 260 s run's outputs: a refactoring of the train's force path that
+    // changes any output in any bit fails here. Recorded before `DraftGear::update` became
+    // `evaluate` + commit (0x0567bc91685582bb, commit 456ece4, which the split reproduced),
+    // then re-recorded deliberately for each change that moves the run: the unloading
+    // envelope's 18.8 mm -> 48.0 kN point.
     let d = outputs_digest(run());
     println!("outputs digest {d:#018x}");
     assert_eq!(
-        d, 0x0567_bc91_6855_82bb,
+        d, 0x0d9f_9269_4098_9829,
         "reference outputs changed: digest {d:#018x}"
     );
 }
