@@ -9,7 +9,7 @@
 //! | 20-23 | inputs `group.front.s`, `group.front.v`, `group.rear.s`, `group.rear.v` |
 //! | 30-35 | `group.front.force`, `group.rear.force`, `group.front.neighbour.s`, `group.rear.neighbour.s`, `group.front.neighbour.y`, `group.rear.neighbour.y` |
 //! | 40-41 | `loco.head.notch`, `loco.remote.notch` |
-//! | 50-57 | `energy.traction`, `.dynamic_brake`, `.resistance`, `.curving`, `.gear_dissipated`, `.gear_stored`, `.potential`, `.kinetic` |
+//! | 50-58 | `energy.traction`, `.dynamic_brake`, `.resistance`, `.curving`, `.gear_dissipated`, `.gear_stored`, `.potential`, `.kinetic`, `.boundary` |
 //! | 1000 + i | `vehicle[i].s`, i = 1..243 |
 //! | 2000 + i | `vehicle[i].v`, i = 1..243 |
 //! | 3000 + i | `coupler[i].force`, i = 1..242 |
@@ -52,7 +52,13 @@ pub const TABLE_VEHICLES: u32 = 243;
 /// reference at this step.
 pub const DEFAULT_MAX_STEP: f64 = 1e-3;
 
-const ENERGY_NAMES: [(&str, &str); 8] = [
+/// `nominal` of the coupling variables (DESIGN.md: a typical magnitude, for a master's scaling).
+const NOMINAL_FORCE: f64 = 1e5;
+const NOMINAL_SPEED: f64 = 20.0;
+const NOMINAL_ARC_LENGTH: f64 = 3e4;
+const NOMINAL_LATERAL: f64 = 0.1;
+
+const ENERGY_NAMES: [(&str, &str); 9] = [
     ("traction", "work done by traction since t = 0"),
     (
         "dynamic_brake",
@@ -75,6 +81,10 @@ const ENERGY_NAMES: [(&str, &str); 8] = [
     (
         "kinetic",
         "kinetic energy now, with the rotating-mass allowance",
+    ),
+    (
+        "boundary",
+        "external mode: work done through the two boundary couplers by the driven group since t = 0 (0 standalone)",
     ),
 ];
 
@@ -154,7 +164,8 @@ fn energy_value(e: &EnergyReport, k: u32) -> f64 {
         4 => e.gear_dissipated,
         5 => e.gear_stored,
         6 => e.potential,
-        _ => e.kinetic,
+        7 => e.kinetic,
+        _ => e.boundary_work,
     }
 }
 
@@ -225,12 +236,18 @@ impl Model for TrainLtdModel {
                 "speed of wagon 117",
             ),
         ] {
+            let nominal = if unit == "m" {
+                NOMINAL_ARC_LENGTH
+            } else {
+                NOMINAL_SPEED
+            };
             t.add(
                 Var::real(vr, name)
                     .input()
                     .continuous()
                     .start(start)
                     .unit(unit)
+                    .nominal(nominal)
                     .description(d),
             )?;
         }
@@ -244,7 +261,18 @@ impl Model for TrainLtdModel {
             (VR_HEAD_NOTCH, "loco.head.notch", "1", "notch of the head locomotives (-8..8, negative = dynamic brake)"),
             (VR_REMOTE_NOTCH, "loco.remote.notch", "1", "notch of the remote locomotive (-8..8, negative = dynamic brake)"),
         ] {
-            t.add(Var::real(vr, name).output().continuous().unit(unit).description(d).no_dependencies())?;
+            let v = Var::real(vr, name).output().continuous().unit(unit).description(d).no_dependencies();
+            // The coupling outputs carry DESIGN.md's nominal values; the notches none.
+            let nominal = match vr {
+                VR_FRONT_FORCE | VR_REAR_FORCE => Some(NOMINAL_FORCE),
+                VR_FRONT_NEIGHBOUR_S | VR_REAR_NEIGHBOUR_S => Some(NOMINAL_ARC_LENGTH),
+                VR_FRONT_NEIGHBOUR_Y | VR_REAR_NEIGHBOUR_Y => Some(NOMINAL_LATERAL),
+                _ => None,
+            };
+            t.add(match nominal {
+                Some(n) => v.nominal(n),
+                None => v,
+            })?;
         }
         for (k, (name, d)) in ENERGY_NAMES.iter().enumerate() {
             t.add(
@@ -413,7 +441,7 @@ impl Model for TrainLtdModel {
                     _ => d.rear_neighbour.1,
                 }
             }
-            r if (VR_ENERGY..VR_ENERGY + 8).contains(&r) => {
+            r if (VR_ENERGY..VR_ENERGY + ENERGY_NAMES.len() as u32).contains(&r) => {
                 energy_value(&self.derived().expect("train exists").energy, r - VR_ENERGY)
             }
             r if r > VR_VEHICLE_S && r <= VR_VEHICLE_S + TABLE_VEHICLES => {

@@ -36,10 +36,32 @@ fn the_variable_table_is_legal_and_complete() {
     ] {
         assert!(t.vr_of(name).is_some(), "{name}");
     }
-    // 3 parameters + 4 inputs + 8 + 8 + 243 * 2 + 242 outputs
-    assert_eq!(t.variables().len(), 3 + 4 + 16 + 486 + 242);
+    // 3 parameters + 4 inputs + 8 + 9 + 243 * 2 + 242 outputs
+    assert_eq!(t.variables().len(), 3 + 4 + 17 + 486 + 242);
+    assert_eq!(t.vr_of("energy.boundary"), Some(VR_ENERGY + 8));
+    // DESIGN.md's nominal values on the coupling variables, none elsewhere.
+    let nominal = |name: &str| match &t.by_vr(t.vr_of(name).unwrap()).unwrap().kind {
+        model_description::description::VariableType::Real { nominal, .. } => *nominal,
+        _ => panic!("{name} is not a Real"),
+    };
+    for (name, n) in [
+        ("group.front.s", 3e4),
+        ("group.rear.s", 3e4),
+        ("group.front.v", 20.0),
+        ("group.rear.v", 20.0),
+        ("group.front.force", 1e5),
+        ("group.rear.force", 1e5),
+        ("group.front.neighbour.s", 3e4),
+        ("group.rear.neighbour.s", 3e4),
+        ("group.front.neighbour.y", 0.1),
+        ("group.rear.neighbour.y", 0.1),
+    ] {
+        assert_eq!(nominal(name), Some(n), "{name}");
+    }
+    assert_eq!(nominal("coupler[5].force"), None);
+    assert_eq!(nominal("loco.head.notch"), None);
     let md = model_description::export::model_description::<TrainLtdModel>(None).unwrap();
-    assert_eq!(md.model_structure.outputs.len(), 16 + 486 + 242);
+    assert_eq!(md.model_structure.outputs.len(), 17 + 486 + 242);
     assert!(md
         .model_structure
         .outputs
@@ -231,4 +253,67 @@ fn inputs_in_initialization_mode_move_the_initial_state() {
     assert!((s1 - s0 - 0.005).abs() < 1e-9, "{s0} -> {s1}");
     assert!((m.get_real(VR_FRONT_FORCE).unwrap() - f0).abs() < 1.0);
     m.exit_initialization(&log).unwrap();
+}
+
+#[test]
+fn energy_boundary_is_the_work_through_the_boundary_couplers() {
+    // External mode, the group driven with a speed that swings +-0.3 m/s about 18.5 m/s
+    // (period 4 s), so the boundary gears load and unload. energy.boundary is checked against
+    // a sum written here from the outputs alone: the power the group puts in through coupler
+    // 116 (tension pulls the group's rear back, so the group does work F v_rear on the gear
+    // and the train behind) and coupler 120 (-F v_front), F at the start of each step (the
+    // outputs after the previous step, which the step applies) times the input speed. Both
+    // are sums of the same products up to the boundary gears' re-evaluation at the new inputs
+    // (<= the force change over one step; 9e-6 of the total found): 1e-4 of the total. A missing term, a sign error or
+    // a factor would be off by the whole.
+    let log = Logger::silent();
+    let mut m = model(true, &log);
+    m.enter_initialization(&log).unwrap();
+    m.exit_initialization(&log).unwrap();
+    let h = 1e-3;
+    let (mut rs, mut fs) = (
+        m.get_real(VR_REAR_S).unwrap(),
+        m.get_real(VR_FRONT_S).unwrap(),
+    );
+    let mut sum = 0.0;
+    let mut sum_abs = 0.0;
+    let e_traction = |m: &mut TrainLtdModel| m.get_real(VR_ENERGY).unwrap();
+    let read = |m: &mut TrainLtdModel| {
+        [
+            m.get_real(VR_REAR_FORCE).unwrap(),
+            m.get_real(VR_FRONT_FORCE).unwrap(),
+        ]
+    };
+    let mut f = read(&mut m);
+    let start: Vec<f64> = (0..9).map(|k| m.get_real(VR_ENERGY + k).unwrap()).collect();
+    for k in 0..10_000 {
+        let t = k as f64 * h;
+        let v = 18.5 + 0.3 * (2.0 * std::f64::consts::PI * t / 4.0).sin();
+        m.set_real(VR_REAR_S, rs).unwrap();
+        m.set_real(VR_REAR_V, v).unwrap();
+        m.set_real(VR_FRONT_S, fs).unwrap();
+        m.set_real(VR_FRONT_V, v).unwrap();
+        m.do_step(t, h, &log).unwrap();
+        let p = f[0] * v - f[1] * v;
+        sum += p * h;
+        sum_abs += p.abs() * h;
+        rs += v * h;
+        fs += v * h;
+        f = read(&mut m);
+    }
+    let boundary = m.get_real(VR_ENERGY + 8).unwrap();
+    println!("energy.boundary {boundary} J, independent sum {sum} J (|.| {sum_abs} J)");
+    assert!(sum_abs > 1e5, "the boundary does work: {sum_abs} J");
+    assert!(
+        (boundary - sum).abs() < 1e-4 * sum_abs,
+        "energy.boundary {boundary} J vs sum of F v dt {sum} J"
+    );
+    // The identity of DESIGN.md with + energy.boundary, from the outputs.
+    let e: Vec<f64> = (0..9).map(|k| m.get_real(VR_ENERGY + k).unwrap()).collect();
+    let lhs = e[0] - e[1] - e[2] - e[3] - e[4] + e[8];
+    let rhs = (e[5] - start[5]) + (e[6] - start[6]) + (e[7] - start[7]);
+    assert!(
+        (lhs - rhs).abs() < 1e-4 * e_traction(&mut m),
+        "identity: {lhs} J vs {rhs} J"
+    );
 }

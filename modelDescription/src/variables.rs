@@ -60,6 +60,7 @@ pub struct VarBuilder {
     unit: Option<String>,
     min: Option<f64>,
     max: Option<f64>,
+    nominal: Option<f64>,
     no_dependencies: bool,
 }
 
@@ -81,6 +82,7 @@ impl Var {
             unit: None,
             min: None,
             max: None,
+            nominal: None,
             no_dependencies: false,
         }
     }
@@ -171,6 +173,11 @@ impl VarBuilder {
     }
     pub fn max(mut self, v: f64) -> Self {
         self.max = Some(v);
+        self
+    }
+    /// Nominal value of a Real (FMI 2.0: a typical magnitude, > 0, for scaling).
+    pub fn nominal(mut self, v: f64) -> Self {
+        self.nominal = Some(v);
         self
     }
     /// Declare `dependencies=""` for this output: it is computed at the end of `doStep` and does
@@ -368,6 +375,14 @@ impl VariableTable {
         if (b.min.is_some() || b.max.is_some()) && !matches!(b.base, B::Real | B::Integer) {
             return Err(err("min/max apply to Real and Integer variables".into()));
         }
+        if let Some(v) = b.nominal {
+            if b.base != B::Real {
+                return Err(err("only Real variables carry a nominal value".into()));
+            }
+            if !(v.is_finite() && v > 0.0) {
+                return Err(err(format!("nominal {v} must be finite and positive")));
+            }
+        }
         if let (Some(lo), Some(hi)) = (b.min, b.max) {
             if lo > hi {
                 return Err(err(format!("min {lo} > max {hi}")));
@@ -393,7 +408,7 @@ impl VariableTable {
                     display_unit: None,
                     min: b.min,
                     max: b.max,
-                    nominal: None,
+                    nominal: b.nominal,
                     derivative: None,
                     start,
                 }

@@ -348,3 +348,43 @@ fn simple_type_bounds_are_read_and_written() {
     );
     assert_eq!(read(&write(&md)).unwrap(), md);
 }
+
+#[test]
+fn variable_nominal_is_written_read_and_checked() {
+    // FMI 2.0 (2.2.7): nominal on a Real variable, a positive typical magnitude.
+    let mut t = VariableTable::new();
+    t.add(
+        Var::real(1, "group.front.s")
+            .input()
+            .start(27800.0)
+            .unit("m")
+            .nominal(3e4),
+    )
+    .unwrap();
+    t.add(Var::real(2, "x").output().no_dependencies()).unwrap();
+    let info = export::ModelInfo {
+        model_name: "N",
+        model_identifier: "N",
+        description: "",
+        author: "",
+        version: "0.1.0",
+        default_experiment: DefaultExperiment::default(),
+    };
+    let md = xml::describe(&info, &t, Some("2026-12-13T08:00:00Z".into()));
+    let text = write(&md);
+    assert!(text.contains(r#"nominal="30000""#), "{text}");
+    assert_eq!(text.matches("nominal=").count(), 1, "only where declared");
+    let back = read(&text).unwrap();
+    assert_eq!(back, md);
+    for (b, needle) in [
+        (
+            Var::integer(3, "n").parameter().start(1).nominal(2.0),
+            "only Real",
+        ),
+        (Var::real(3, "r").output().nominal(0.0), "positive"),
+        (Var::real(3, "r").output().nominal(f64::NAN), "positive"),
+    ] {
+        let e = t.add(b).expect_err("refused");
+        assert!(e.message.contains(needle), "{e}");
+    }
+}

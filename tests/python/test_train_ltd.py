@@ -29,7 +29,8 @@ def reference_run(fmu):
          "group.front.neighbour.s", "group.front.neighbour.y", "group.rear.neighbour.s",
          "group.rear.neighbour.y"]
         + [f"energy.{n}" for n in ("traction", "dynamic_brake", "resistance", "curving",
-                                   "gear_dissipated", "gear_stored", "potential", "kinetic")]
+                                   "gear_dissipated", "gear_stored", "potential", "kinetic",
+                                   "boundary")]
         + [f"vehicle[{i}].s" for i in (116, GROUP_REAR, GROUP_FRONT, 121)]
         + [f"vehicle[{i}].v" for i in (GROUP_FRONT,)]
         + [f"coupler[{i}].force" for i in range(1, N_VEHICLES)]
@@ -46,6 +47,12 @@ def test_model_description_is_valid(fmu):
     assert f"vehicle[{N_VEHICLES}].v" in names and f"coupler[{N_VEHICLES - 1}].force" in names
     # Outputs computed at the end of doStep declare no dependencies.
     assert all(o.dependencies == [] for o in md.outputs)
+    # The coupling variables carry the design's nominal values (typical magnitudes).
+    for name, nominal in [("group.front.s", 3e4), ("group.rear.v", 20.0),
+                          ("group.front.force", 1e5), ("group.rear.neighbour.s", 3e4),
+                          ("group.front.neighbour.y", 0.1)]:
+        assert float(names[name].nominal) == nominal, name
+    assert names["energy.boundary"].causality == "output"
 
 
 def test_reference_run_standalone(reference_run):
@@ -113,6 +120,8 @@ def test_energy_balance_from_the_outputs(reference_run):
     print(f"\nenergy residual max {np.abs(residual).max():.1f} J of traction work "
           f"{e['traction'][-1]:.4g} J")
     assert np.abs(residual).max() < 1e-4 * e["traction"][-1]
+    # Standalone: nothing enters through the boundary.
+    assert (r["energy.boundary"] == 0).all()
 
 
 def test_external_mode_drives_the_group_from_the_inputs(fmu):
