@@ -30,8 +30,24 @@ impl Train {
         }
         let mut x = vec![0.0; n - 1];
         let mut f = vec![0.0; n - 1];
+        // The boundary couplers' gears act on the pivot-to-pivot chord: they are placed with
+        // the arc extension x - (chord - arc), the difference from the previous pass.
+        let mut xa = vec![0.0; n - 1];
+        let mut delta = [0.0; 2];
         for _ in 0..100 {
-            self.place(&x);
+            xa.copy_from_slice(&x);
+            for (k, &c) in self.chord_couplers.iter().enumerate() {
+                xa[c] -= delta[k];
+            }
+            self.place(&xa);
+            let mut change: f64 = 0.0;
+            let mut chord_change: f64 = 0.0;
+            for (k, d) in delta.iter_mut().enumerate() {
+                self.chord_geometry(k);
+                let dn = self.state.chord[k].chord_minus_arc;
+                chord_change = chord_change.max((dn - *d).abs());
+                *d = dn;
+            }
             self.state.notch = self.notch_at(t0);
             for i in 0..n {
                 self.vehicle_forces(i, self.state.notch);
@@ -42,7 +58,6 @@ impl Train {
             let a = ext / self.m_eff.iter().sum::<f64>();
             let scale: f64 = (0..n).map(|i| self.external_force(i).abs()).sum::<f64>() + 1.0;
             let mut acc = 0.0;
-            let mut change: f64 = 0.0;
             for c in 0..n - 1 {
                 acc += self.m_eff[c] * a
                     - (st.f_traction[c]
@@ -61,11 +76,16 @@ impl Train {
                 change = change.max((xn - x[c]).abs());
                 x[c] = xn;
             }
-            if change < 1e-13 {
+            // The chord difference is a difference of positions of ~3e4 m: rounding 1e-11 m.
+            if change < 1e-13 && chord_change < 1e-10 {
                 break;
             }
         }
-        self.place(&x);
+        xa.copy_from_slice(&x);
+        for (k, &c) in self.chord_couplers.iter().enumerate() {
+            xa[c] -= delta[k];
+        }
+        self.place(&xa);
         for (g, &xc) in self.state.gears.iter_mut().zip(&x) {
             *g = self.gear.loaded_state(xc);
         }
@@ -73,7 +93,7 @@ impl Train {
         self.state.energy.gear_stored_initial = self.gear_stored_energy();
     }
 
-    /// Place the vehicles from the coupler extensions x (and the anchors).
+    /// Place the vehicles from the coupler extensions x, arc measure (and the anchors).
     #[allow(clippy::needless_range_loop)] // s[c + 1] from s[c]: a recurrence, not an iteration
     pub(crate) fn place(&mut self, x: &[f64]) {
         let st = &mut self.state;

@@ -604,6 +604,23 @@ impl Route {
         }
     }
 
+    /// The centreline point r0(s) (plan x, plan y, elevation z; m) and its unit tangent
+    /// dr0/ds = R e_x (heading, then pitch) with a lookup hint: the first column of
+    /// [`Route::kinematics_hinted`] without the rates, for chord geometry in step loops.
+    #[inline]
+    pub fn point_and_tangent_hinted(&self, s: f64, hint: &mut RouteHint) -> ([f64; 3], [f64; 3]) {
+        let m = &self.stretches[locate(&self.m_from, s, &mut hint.stretch)];
+        let (p, q) = (&self.h[m.h], &self.v[m.v]);
+        let ([x, y], c, sn) = plan(m, p, q, &self.nodes, s);
+        let w = s - q.from;
+        let g = q.grade(w);
+        let cp = (1.0 - g * g).sqrt();
+        (
+            [x, y, q.z0 + q.g0 * w + 0.5 * q.dg * w * w],
+            [c * cp, sn * cp, g],
+        )
+    }
+
     /// Integral of |curvature| from the route start to s, rad.
     pub fn abs_curvature_integral(&self, s: f64) -> f64 {
         let (p, u) = self.hp(s);

@@ -16,7 +16,7 @@
 use crate::draft_gear::{DraftGear, GearState};
 use crate::energy::{EnergyAccumulators, EnergyReport};
 use crate::resistance::{opposing, RunningResistance};
-use crate::route::Route;
+use crate::route::{Route, RouteHint};
 use crate::scenario::Scenario;
 use crate::traction::{NotchSchedule, TractionCurve};
 
@@ -71,6 +71,23 @@ pub struct TrainState {
     /// External mode: the group's motion at the start of the current step and that time.
     pub group_motion: GroupMotion,
     pub group_time: f64,
+    /// The two boundary couplers (see [`Train::chord_couplers`]) at the current state.
+    pub chord: [ChordState; 2],
+}
+
+/// A coupler measured by the pivot-to-pivot chord at the current state.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ChordState {
+    /// Extension: pivot-to-pivot distance minus its neutral length, m.
+    pub x: f64,
+    /// dx/ds of the rear and the front vehicle (-1 and +1 on a tangent; the generalized force
+    /// of a tension F on them is -F dx/ds_rear and -F dx/ds_front).
+    pub dx_ds: [f64; 2],
+    /// x minus the arc measure s_front - s_rear - rest, m.
+    pub chord_minus_arc: f64,
+    /// Look-up hints of the four bogie centres (rear vehicle's front and rear, then the front
+    /// vehicle's).
+    pub hints: [RouteHint; 4],
 }
 
 /// The assembled train and its state.
@@ -89,6 +106,11 @@ pub struct Train {
     pub bogie_offset: Vec<f64>,
     /// Neutral centre distance of each coupler, (L_c + L_{c+1}) / 2 (m).
     pub rest: Vec<f64>,
+    /// The couplers at the group's boundary (rear neighbour - group rear, group front - front
+    /// neighbour), measured by the pivot-to-pivot chord (train4.md), and their neutral pivot
+    /// distances (rest - both pivot offsets, m). Every other coupler uses the arc measure.
+    pub chord_couplers: [usize; 2],
+    pub chord_neutral: [f64; 2],
     pub resistance_idle: Vec<RunningResistance>,
     pub resistance_powered: Vec<Option<RunningResistance>>,
     /// Curving resistance per unit mean |curvature|, N m.
@@ -114,6 +136,35 @@ pub struct Train {
     /// Scratch: mid-step velocities (no allocation in the loop).
     vm: Vec<f64>,
     pub state: TrainState,
+}
+
+/// The pivot at `along` (m, forward positive, from the midpoint) on a body taken as the 3-D
+/// chord between its bogie centres at s +- b on the centreline, and its derivative dP/ds when
+/// the body moves along the track: with r_f, r_r the bogie centres, t_f, t_r their unit
+/// tangents and e the chord direction, dP/ds = (t_f + t_r)/2 + along (I - e e^T)(t_f - t_r)/|r_f - r_r|.
+#[inline]
+fn chord_pivot(
+    route: &Route,
+    s: f64,
+    b: f64,
+    along: f64,
+    hint_front: &mut RouteHint,
+    hint_rear: &mut RouteHint,
+) -> ([f64; 3], [f64; 3]) {
+    let (rf, tf) = route.point_and_tangent_hinted(s + b, hint_front);
+    let (rr, tr) = route.point_and_tangent_hinted(s - b, hint_rear);
+    let d = [rf[0] - rr[0], rf[1] - rr[1], rf[2] - rr[2]];
+    let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    let e = [d[0] / len, d[1] / len, d[2] / len];
+    let dt = [tf[0] - tr[0], tf[1] - tr[1], tf[2] - tr[2]];
+    let edt = e[0] * dt[0] + e[1] * dt[1] + e[2] * dt[2];
+    let mut p = [0.0; 3];
+    let mut dp = [0.0; 3];
+    for j in 0..3 {
+        p[j] = 0.5 * (rf[j] + rr[j]) + along * e[j];
+        dp[j] = 0.5 * (tf[j] + tr[j]) + along * (dt[j] - e[j] * edt) / len;
+    }
+    (p, dp)
 }
 
 /// Why a step could not be taken.
@@ -194,6 +245,8 @@ impl Train {
             initial_speed: sc.initial.speed,
             inv_v_reg: 1.0 / sc.solver.resistance_regularisation_speed,
             vm: vec![0.0; n],
+            chord_couplers: [sc.consist.group.rear - 2, sc.consist.group.front - 1],
+            chord_neutral: [0.0; 2],
             type_names: names.clone(),
             state: TrainState {
                 t: t0,
@@ -217,6 +270,7 @@ impl Train {
                     front_v: 0.0,
                 },
                 group_time: t0,
+                chord: [ChordState::default(); 2],
             },
         };
         for (i, name) in names.iter().enumerate() {
@@ -248,6 +302,9 @@ impl Train {
         }
         for c in 0..n - 1 {
             t.rest[c] = 0.5 * (t.length[c] + t.length[c + 1]);
+        }
+        for (k, &c) in t.chord_couplers.iter().enumerate() {
+            t.chord_neutral[k] = t.rest[c] - t.pivot_offset[c] - t.pivot_offset[c + 1];
         }
         let motion = match group {
             Some(m) => m,
@@ -378,28 +435,94 @@ impl Train {
             }
         }
         self.locomotive_forces(notch);
+        for k in 0..2 {
+            self.update_chord(k);
+        }
         let st = &mut self.state;
         for c in 0..self.n - 1 {
             if self.external && c >= self.group_rear && c < self.group_front {
                 st.f_coupler[c] = 0.0;
                 continue;
             }
+            if c == self.chord_couplers[0] || c == self.chord_couplers[1] {
+                continue;
+            }
             let x = st.s[c + 1] - st.s[c] - self.rest[c];
             let xd = st.v[c + 1] - st.v[c];
             st.f_coupler[c] = self.gear.update(&mut st.gears[c], x, xd);
         }
-        let n = self.n;
-        for i in 0..n {
-            let ahead = if i + 1 < n { st.f_coupler[i] } else { 0.0 };
-            let behind = if i > 0 { st.f_coupler[i - 1] } else { 0.0 };
-            st.f_net[i] = st.f_traction[i]
-                + st.f_brake[i]
-                + st.f_running[i]
-                + st.f_curving[i]
-                + st.f_grade[i]
-                + ahead
-                - behind;
+        for i in 0..self.n {
+            self.net_force(i);
         }
+    }
+
+    /// Evaluate boundary coupler k (0 rear, 1 front) on its pivot-to-pivot chord at the
+    /// current state and commit its gear: the pivots lie on each body taken as the 3-D chord
+    /// between its bogie centres on the centreline, at +- the pivot offset from the chord's
+    /// midpoint; x = |P_front - P_rear| - neutral, x' = sum of dx/ds v.
+    fn update_chord(&mut self, k: usize) {
+        self.chord_geometry(k);
+        let c = self.chord_couplers[k];
+        let st = &mut self.state;
+        let ch = &st.chord[k];
+        let xd = ch.dx_ds[0] * st.v[c] + ch.dx_ds[1] * st.v[c + 1];
+        st.f_coupler[c] = self.gear.update(&mut st.gears[c], ch.x, xd);
+    }
+
+    /// The geometry of boundary coupler k at the current positions (see [`ChordState`]).
+    pub(crate) fn chord_geometry(&mut self, k: usize) {
+        let c = self.chord_couplers[k];
+        let st = &mut self.state;
+        let ch = &mut st.chord[k];
+        let [h0, h1, h2, h3] = &mut ch.hints;
+        let (p1, d1) = chord_pivot(
+            &self.route,
+            st.s[c],
+            self.bogie_offset[c],
+            self.pivot_offset[c],
+            h0,
+            h1,
+        );
+        let (p2, d2) = chord_pivot(
+            &self.route,
+            st.s[c + 1],
+            self.bogie_offset[c + 1],
+            -self.pivot_offset[c + 1],
+            h2,
+            h3,
+        );
+        let d = [p2[0] - p1[0], p2[1] - p1[1], p2[2] - p1[2]];
+        let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        let u = [d[0] / len, d[1] / len, d[2] / len];
+        let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        ch.x = len - self.chord_neutral[k];
+        ch.dx_ds = [-dot(u, d1), dot(u, d2)];
+        ch.chord_minus_arc = ch.x - (st.s[c + 1] - st.s[c] - self.rest[c]);
+    }
+
+    /// Net force on vehicle i from its own forces and the couplers at the current state; a
+    /// boundary coupler acts through its generalized forces -F dx/ds.
+    #[inline]
+    fn net_force(&mut self, i: usize) {
+        let st = &mut self.state;
+        let n = self.n;
+        let mut ahead = if i + 1 < n { st.f_coupler[i] } else { 0.0 };
+        let mut behind = if i > 0 { st.f_coupler[i - 1] } else { 0.0 };
+        for k in 0..2 {
+            let c = self.chord_couplers[k];
+            if c == i {
+                ahead = -st.f_coupler[c] * st.chord[k].dx_ds[0];
+            } else if c + 1 == i {
+                behind = st.f_coupler[c] * st.chord[k].dx_ds[1];
+            }
+        }
+        st.f_net[i] = st.f_traction[i]
+            + st.f_brake[i]
+            + st.f_running[i]
+            + st.f_curving[i]
+            + st.f_grade[i]
+            + ahead
+            - behind;
     }
 
     /// External mode: set the group's motion at the start of the coming step (current time).
@@ -415,22 +538,13 @@ impl Train {
             st.v[r] = m.rear_v;
             st.s[f] = m.front_s;
             st.v[f] = m.front_v;
-            for c in [r - 1, f] {
-                let x = st.s[c + 1] - st.s[c] - self.rest[c];
-                let xd = st.v[c + 1] - st.v[c];
-                st.f_coupler[c] = self.gear.update(&mut st.gears[c], x, xd);
+            // The boundary couplers are r - 1 and f; the neighbours may be the train's ends
+            // (group.rear = 2, front = n - 1).
+            for k in 0..2 {
+                self.update_chord(k);
             }
             for i in [r - 1, f + 1] {
-                // The neighbours may be the train's ends (group.rear = 2, front = n - 1).
-                let ahead = if i + 1 < self.n { st.f_coupler[i] } else { 0.0 };
-                let behind = if i > 0 { st.f_coupler[i - 1] } else { 0.0 };
-                st.f_net[i] = st.f_traction[i]
-                    + st.f_brake[i]
-                    + st.f_running[i]
-                    + st.f_curving[i]
-                    + st.f_grade[i]
-                    + ahead
-                    - behind;
+                self.net_force(i);
             }
         }
     }
@@ -468,12 +582,21 @@ impl Train {
             st.s[f] = m.front_s + m.front_v * dt;
             self.vm[r] = m.rear_v;
             self.vm[f] = m.front_v;
-            // Energy entering through the boundary couplers from the driven group.
-            e.boundary_work += h * (st.f_coupler[r - 1] * m.rear_v - st.f_coupler[f] * m.front_v);
+            // Energy entering through the boundary couplers from the driven group: the group
+            // side's share F dx/ds v of each boundary gear's power.
+            e.boundary_work += h
+                * (st.f_coupler[r - 1] * st.chord[0].dx_ds[1] * m.rear_v
+                    + st.f_coupler[f] * st.chord[1].dx_ds[0] * m.front_v);
         }
         let mut w_gear = 0.0;
         for c in 0..n - 1 {
             if self.external && c >= self.group_rear && c < self.group_front {
+                continue;
+            }
+            if c == self.chord_couplers[0] || c == self.chord_couplers[1] {
+                let k = usize::from(c == self.chord_couplers[1]);
+                let dx = st.chord[k].dx_ds;
+                w_gear += st.f_coupler[c] * (dx[0] * self.vm[c] + dx[1] * self.vm[c + 1]);
                 continue;
             }
             w_gear += st.f_coupler[c] * (self.vm[c + 1] - self.vm[c]);
@@ -550,8 +673,11 @@ impl Train {
         (0..self.n - 1)
             .filter(|&c| self.coupler_active(c))
             .map(|c| {
-                self.gear
-                    .stored_energy(&st.gears[c], st.s[c + 1] - st.s[c] - self.rest[c])
+                let x = match self.chord_couplers.iter().position(|&b| b == c) {
+                    Some(k) => st.chord[k].x,
+                    None => st.s[c + 1] - st.s[c] - self.rest[c],
+                };
+                self.gear.stored_energy(&st.gears[c], x)
             })
             .sum()
     }

@@ -309,11 +309,12 @@ fn reference_outputs_unchanged_bit_for_bit() {
     // changes any output in any bit fails here. Recorded before `DraftGear::update` became
     // `evaluate` + commit (0x0567bc91685582bb, commit 456ece4, which the split reproduced),
     // then re-recorded deliberately for each change that moves the run: the unloading
-    // envelope's 18.8 mm -> 48.0 kN point.
+    // envelope's 18.8 mm -> 48.0 kN point (0x0d9f926940989829), the pivot-to-pivot chord at
+    // couplers 116 and 120.
     let d = outputs_digest(run());
     println!("outputs digest {d:#018x}");
     assert_eq!(
-        d, 0x0d9f_9269_4098_9829,
+        d, 0xb96e_430b_77dc_b489,
         "reference outputs changed: digest {d:#018x}"
     );
 }
