@@ -1,7 +1,8 @@
 //! Release benchmark of TrainLTD (`cargo bench -p fmu-ltd --bench reference_run`): wall time and
 //! real-time factor of the 260 s standalone reference run, the convergence of the boundary
-//! forces with `max_step`, and the cost of one communication step with `group.external = true`
-//! at 1 ms, 0.1 ms and 0.025 ms. Prints figures; asserts nothing.
+//! forces and the group's speed over the whole run (2, 1, 0.5 ms against 0.25 ms), and the cost
+//! of one communication step with `group.external = true` at 1 ms, 0.1 ms and 0.025 ms. Prints
+//! figures; asserts nothing.
 
 use std::path::Path;
 use std::time::Instant;
@@ -34,40 +35,52 @@ fn run(sc: &Scenario, max_step: f64, t_end: f64) -> (f64, Vec<[f64; 4]>) {
 }
 
 fn main() {
+    // `cargo bench -p fmu-ltd --bench reference_run -- rt` runs only the real-time factor.
+    let only_rt = std::env::args().any(|a| a == "rt");
     let sc = scenario();
-    // 1. The 260 s reference run at the default step.
+    // 1. The 260 s reference run at the default step (best of 3: the machine is shared).
     let max_step = fmu_ltd::fmu::DEFAULT_MAX_STEP;
-    let (wall, _) = run(&sc, max_step, 260.0);
+    let wall = (0..3)
+        .map(|_| run(&sc, max_step, 260.0).0)
+        .fold(f64::INFINITY, f64::min);
     println!(
-        "standalone 260 s run, max_step {max_step} s: wall {wall:.3} s, rt factor {:.5}",
+        "standalone 260 s run, max_step {max_step} s: wall {wall:.3} s (best of 3), rt factor {:.5}",
         wall / 260.0
     );
+    if only_rt {
+        return;
+    }
 
-    // 2. Convergence in max_step over a 60 s window against 0.05 ms.
-    let window = 60.0;
-    let (_, fine) = run(&sc, 5e-5, window);
+    // 2. Convergence over the whole reference run (validation.md): the boundary forces and the
+    //    group's front speed at 2, 1 and 0.5 ms against 0.25 ms, over all 260 s and per window.
+    let (_, fine) = run(&sc, 2.5e-4, 260.0);
     let peak = fine
         .iter()
         .map(|r| r[1].abs().max(r[2].abs()))
         .fold(0.0, f64::max);
-    for dt in [4e-3, 2e-3, 1e-3, 5e-4, 2.5e-4] {
-        let (w, coarse) = run(&sc, dt, window);
-        let df = coarse
-            .iter()
-            .zip(&fine)
-            .map(|(a, b)| (a[1] - b[1]).abs().max((a[2] - b[2]).abs()))
-            .fold(0.0, f64::max);
-        let dv = coarse
-            .iter()
-            .zip(&fine)
-            .map(|(a, b)| (a[3] - b[3]).abs())
-            .fold(0.0, f64::max);
+    for dt in [2e-3, 1e-3, 5e-4] {
+        let (w, coarse) = run(&sc, dt, 260.0);
+        let worst = |lo: f64, hi: f64| {
+            let mut df: f64 = 0.0;
+            let mut dv: f64 = 0.0;
+            for (a, b) in coarse.iter().zip(&fine) {
+                if a[0] > lo - 1e-9 && a[0] < hi + 1e-9 {
+                    df = df.max((a[1] - b[1]).abs()).max((a[2] - b[2]).abs());
+                    dv = dv.max((a[3] - b[3]).abs());
+                }
+            }
+            (df, dv)
+        };
+        let (df, dv) = worst(0.0, 260.0);
+        let (df1, _) = worst(0.0, 125.0);
+        let (df2, _) = worst(125.0, 260.0);
         println!(
-            "max_step {dt:.1e} s: max boundary-force difference {:.3} kN ({:.3} % of peak {:.1} kN), max |dv120| {dv:.2e} m/s, wall {:.2} s for {window} s",
+            "max_step {dt:.1e} s vs 2.5e-4 over 0-260 s: max boundary-force difference {:.3} kN ({:.3} % of peak {:.1} kN; 0-125 s {:.3} %, 125-260 s {:.3} %), max |dv120| {dv:.2e} m/s, wall {w:.2} s",
             df / 1e3,
             100.0 * df / peak,
             peak / 1e3,
-            w
+            100.0 * df1 / peak,
+            100.0 * df2 / peak,
         );
     }
 

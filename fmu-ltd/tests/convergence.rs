@@ -1,9 +1,8 @@
 //! Convergence study that justifies `solver.max_step`'s default (1 ms): over two windows of the
-//! reference run (the group entering curve 1 under traction, 0-20 s; the change from traction
-//! to dynamic brake with its slack run-in, 105-155 s), boundary forces and speed at 4, 2 and
-//! 1 ms against 0.1 ms. The full table over more steps is printed by the release bench.
-//! Under traction the boundary forces converge pointwise (first order); through the slack run-in
-//! only aggregate measures do (see the second test).
+//! reference run (the group entering curve 1 under traction, 0-20 s: 4, 2 and 1 ms against
+//! 0.1 ms; the change from traction to dynamic brake with its slack run-in, 105-165 s: 1 and
+//! 0.5 ms against 0.25 ms), the boundary forces and speeds converge pointwise. The full 260 s
+//! is printed by the release bench.
 
 mod common;
 
@@ -66,53 +65,57 @@ fn default_max_step_converged_entering_curve_1() {
     study(t, 20.0, "0-20 s");
 }
 
-/// Through the change from traction to dynamic brake (105-155 s) most gears pass through their
-/// slack: the wagons run in and bounce on the 11.9-18.8 mm band where the data's two envelopes
-/// coincide (elastic, no hysteresis, and the damping acts only between the envelopes). Such
-/// repeated elastic impacts make individual coupler histories sensitive to any perturbation
-/// (1 ms and 0.1 ms differ by up to ~100 kN at single couplers during the run-in), so pointwise
-/// convergence is not the measure there; the train's mean speed (its momentum) and the energy
-/// dissipated in the gears are, and they converge.
+/// validation.md, "Convergence over the whole reference run", over the window that holds the
+/// run-in (the notches drop at 110-130 s and the dynamic brake builds from 140 s; the slack
+/// closes through the train until ~155 s): from the 1 ms run's state at 105 s, the boundary
+/// coupler forces (116, 120) and the group's speeds at 1 ms and 0.5 ms against 0.25 ms over
+/// 105-165 s. Required: within 2 % of the peak force and 0.005 m/s, and shrinking with the
+/// step. With the old data (the envelopes coinciding over 11.9-18.8 mm, elastic slack impacts)
+/// this fails (checked: 52 % of the peak at 1 ms). The full 260 s is the release bench's.
 #[test]
-fn default_max_step_converged_through_the_traction_to_brake_change() {
+fn boundary_forces_converge_through_the_run_in() {
     let mut start = Train::new(&common::reference(), false, 0.0, None);
     start
         .advance(105.0, fmu_ltd::fmu::DEFAULT_MAX_STEP)
         .unwrap();
     let run = |dt: f64| {
         let mut t = start.clone();
-        let mut v_mean = Vec::new();
-        for _ in 0..500 {
-            t.advance(0.1, dt).unwrap();
-            v_mean.push(
-                (0..t.n).map(|i| t.m_eff[i] * t.state.v[i]).sum::<f64>()
-                    / t.m_eff.iter().sum::<f64>(),
-            );
-        }
-        (
-            v_mean,
-            t.energy_report().gear_dissipated - start.energy_report().gear_dissipated,
-        )
+        let (r, f) = (t.group_rear, t.group_front);
+        (0..600)
+            .map(|_| {
+                t.advance(0.1, dt).unwrap();
+                let st = &t.state;
+                [st.f_coupler[r - 1], st.f_coupler[f], st.v[r], st.v[f]]
+            })
+            .collect::<Vec<_>>()
     };
-    let (v_fine, d_fine) = run(1e-4);
-    let mut last = f64::INFINITY;
-    for dt in [4e-3, 2e-3, 1e-3] {
-        let (v, d) = run(dt);
-        let dv = v
+    let fine = run(2.5e-4);
+    let peak = fine
+        .iter()
+        .map(|x| x[0].abs().max(x[1].abs()))
+        .fold(0.0, f64::max);
+    let mut last = (f64::INFINITY, f64::INFINITY);
+    for dt in [1e-3, 5e-4] {
+        let c = run(dt);
+        let df = c
             .iter()
-            .zip(&v_fine)
-            .map(|(a, b)| (a - b).abs())
+            .zip(&fine)
+            .map(|(a, b)| (a[0] - b[0]).abs().max((a[1] - b[1]).abs()))
             .fold(0.0, f64::max);
-        println!("105-155 s: max_step {dt:e}: mean-speed error {dv:.2e} m/s, gear dissipation {:.1} kJ vs {:.1} kJ", d / 1e3, d_fine / 1e3);
-        assert!(dv < last, "no convergence of the mean speed at {dt}");
-        last = dv;
-        // 5 %: the dissipation of the run-in impacts is an aggregate of many sensitive events.
-        assert!(
-            (d - d_fine).abs() < 0.05 * d_fine,
-            "gear dissipation {d} J vs {d_fine} J at {dt}"
+        let dv = c
+            .iter()
+            .zip(&fine)
+            .map(|(a, b)| (a[2] - b[2]).abs().max((a[3] - b[3]).abs()))
+            .fold(0.0, f64::max);
+        println!(
+            "105-165 s: max_step {dt:e} vs 2.5e-4: boundary force {:.3} % of peak {:.0} kN, group speed {dv:.2e} m/s",
+            100.0 * df / peak,
+            peak / 1e3
         );
-        if dt == 1e-3 {
-            assert!(dv < 1e-4, "mean-speed error {dv} m/s at the default step");
-        }
+        assert!(df < 0.02 * peak, "force difference {df} N at {dt}");
+        assert!(dv < 0.005, "speed difference {dv} m/s at {dt}");
+        // Shrinking with the step: halving it must cut the differences.
+        assert!(df < last.0 && dv < last.1, "no convergence at {dt}");
+        last = (df, dv);
     }
 }
