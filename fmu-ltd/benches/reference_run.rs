@@ -74,6 +74,19 @@ fn main() {
         let (df, dv) = worst(0.0, 260.0);
         let (df1, _) = worst(0.0, 125.0);
         let (df2, _) = worst(125.0, 260.0);
+        let at = coarse
+            .iter()
+            .zip(&fine)
+            .map(|(a, b)| (a[0], (a[1] - b[1]).abs().max((a[2] - b[2]).abs())))
+            .fold((0.0, 0.0), |m, x| if x.1 > m.1 { x } else { m });
+        for (lo, hi) in [(125.0, 165.0), (165.0, 230.0), (230.0, 260.0)] {
+            let (d, v) = worst(lo, hi);
+            println!(
+                "  {lo:.0}-{hi:.0} s: {:.3} % of peak, dv {v:.2e} m/s",
+                100.0 * d / peak
+            );
+        }
+        println!("  largest force difference at t = {:.1} s", at.0);
         println!(
             "max_step {dt:.1e} s vs 2.5e-4 over 0-260 s: max boundary-force difference {:.3} kN ({:.3} % of peak {:.1} kN; 0-125 s {:.3} %, 125-260 s {:.3} %), max |dv120| {dv:.2e} m/s, wall {w:.2} s",
             df / 1e3,
