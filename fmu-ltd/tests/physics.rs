@@ -299,3 +299,92 @@ fn external_group_next_to_the_tail_runs() {
     let own = st.f_traction[0] + st.f_brake[0] + st.f_running[0] + st.f_curving[0] + st.f_grade[0];
     assert!((st.f_net[0] - (f0 + own)).abs() < 1e-9 * f0.abs().max(1.0));
 }
+
+#[test]
+fn grade_deceleration_with_the_gears_working() {
+    // A uniform 2 % grade, ten loaded (130 t) wagons behind ten empty (25 t) ones: alone they
+    // would decelerate differently (the rotating mass is 1.8 % of a loaded and 9.5 % of an
+    // empty wagon; the resistance per tonne depends on the axle load), so every gear carries
+    // force (the empties ahead decelerate more: compression, largest mid-train). Closed form of
+    // the rigid train, computed here from the data: a = -sum (m g sin
+    // theta + R_i(v)) / sum m_eff, and each coupler F_c = sum over i <= c of (m_eff,i a + m_i g
+    // sin theta + R_i). A single point mass passes the first and fails the second.
+    let text = common::manifest().join("tests/data/uniform_grade.toml");
+    let text = std::fs::read_to_string(text).unwrap();
+    let text = text
+        .replacen(
+            "[draft_gear]",
+            "[vehicle.empty]\nmass = 25000.0\naxles = 4\nlength = 10.5\npivot_offset = 4.6\n\
+             bogie_offset = 2.705\nrotating_mass = 2370.0\n\
+             resistance = { coefficients = [0.7, 0.0, 0.0], per_axle_load_coefficients = [3.0, 0.1, 0.0025] }\n\n\
+             [draft_gear]",
+            1,
+        )
+        .replacen(
+            "blocks = [{ vehicle = \"wagon\", count = 20 }]",
+            "blocks = [{ vehicle = \"wagon\", count = 10 }, { vehicle = \"empty\", count = 10 }]",
+            1,
+        )
+        .replacen("gradient = 0.01 ", "gradient = 0.02 ", 1);
+    let sc = fmu_ltd::Scenario::parse(&text, "mixed_grade.toml").expect("valid scenario");
+    let mut t = Train::new(&sc, false, 0.0, None);
+    let g = sc.environment.gravity;
+    let sin_theta = sc.route.grade[0].gradient;
+    let types: Vec<_> = sc.vehicle_names().map(|n| sc.vehicle[n].clone()).collect();
+    assert_eq!(types.len(), 20);
+    // Running resistance of a vehicle type at speed v (N), from the data's formula.
+    let resistance = |w: &fmu_ltd::scenario::VehicleType, v: f64| {
+        let q0 = w.mass / w.axles as f64 / 1000.0;
+        let c = |k: usize| {
+            w.resistance.coefficients[k] + w.resistance.per_axle_load_coefficients[k] / q0
+        };
+        let kmh = v * 3.6;
+        (c(0) + c(1) * kmh + c(2) * kmh * kmh) * 1e-3 * w.mass * g
+    };
+    let mut worst: f64 = 0.0;
+    for _ in 0..10 {
+        let v0 = t.state.v[0];
+        t.advance(1.0, MAX_STEP).unwrap();
+        let v1 = t.state.v[0];
+        // The forces at the mid speed (their change over 0.1 m/s is far below the tolerances).
+        let vm = 0.5 * (v0 + v1);
+        let own: Vec<f64> = types
+            .iter()
+            .map(|w| w.mass * g * sin_theta + resistance(w, vm))
+            .collect();
+        let m_eff: Vec<f64> = types.iter().map(|w| w.mass + w.rotating_mass).collect();
+        let a = -own.iter().sum::<f64>() / m_eff.iter().sum::<f64>();
+        // validation.md: the deceleration within 0.5 %.
+        assert!(
+            ((v1 - v0) - a).abs() < 0.005 * a.abs(),
+            "decel {} vs {a}",
+            v0 - v1
+        );
+        // Every vehicle moves with the train (quasi-static: the same speed to 1 mm/s).
+        assert!(t.state.v.iter().all(|v| (v - v1).abs() < 1e-3));
+        // Coupler forces at the end of the step against the closed form at v1: 1 % or 20 N
+        // (the distribution follows the slowly speed-dependent resistance with the lag of a
+        // train wave; 1.8 N found).
+        let own1: Vec<f64> = types
+            .iter()
+            .map(|w| w.mass * g * sin_theta + resistance(w, v1))
+            .collect();
+        let a1 = -own1.iter().sum::<f64>() / m_eff.iter().sum::<f64>();
+        let mut acc = 0.0;
+        for c in 0..19 {
+            acc += m_eff[c] * a1 + own1[c];
+            let f = t.state.f_coupler[c];
+            worst = worst.max((f - acc).abs());
+            assert!(
+                (f - acc).abs() < (0.01 * acc.abs()).max(20.0),
+                "t = {}: coupler {} at {f} N vs closed form {acc} N",
+                t.state.t,
+                c + 1
+            );
+        }
+    }
+    // The gears work: the largest coupler force is ~2 kN (1.96 kN found), beyond the slack.
+    let f_max = t.state.f_coupler.iter().fold(0.0f64, |m, f| m.max(f.abs()));
+    println!("largest coupler force {f_max} N, worst difference from the closed form {worst} N");
+    assert!(f_max > 1.5e3, "largest coupler force {f_max} N");
+}

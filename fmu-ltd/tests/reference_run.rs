@@ -119,6 +119,83 @@ fn initial_state_is_the_quasi_static_distribution() {
     );
 }
 
+#[test]
+fn initial_state_against_an_independent_quasi_static_calculation() {
+    // The distribution at t = 0 from the data alone (not from the model's per-vehicle forces):
+    // every vehicle's own force at 18.5 m/s from the scenario's formulas (traction at notch 8:
+    // min(P8 / v, F8) per locomotive; running resistance c0 + c1 V + c2 V^2 + (d0 + d1 V + d2
+    // V^2) / q0 N/kN, the locomotives' powered one; curving 0.7 m g x mean |curvature| over the
+    // vehicle, the curvature of curve 1 integrated numerically from its segments; level track),
+    // then a = sum E / sum m_eff and F_c = sum over i <= c of (m_eff,i a - E_i). Only the
+    // positions are the model's.
+    let sc = common::reference();
+    let t = Train::new(&sc, false, 0.0, None);
+    let g = sc.environment.gravity;
+    let v = 18.5;
+    let kmh = v * 3.6;
+    let kappa = |s: f64| -> f64 {
+        if s <= 28_000.0 || s >= 28_400.0 {
+            0.0
+        } else if s < 28_050.0 {
+            (s - 28_000.0) / 50.0 / 200.0
+        } else if s <= 28_350.0 {
+            1.0 / 200.0
+        } else {
+            (28_400.0 - s) / 50.0 / 200.0
+        }
+    };
+    let names: Vec<&str> = sc.vehicle_names().collect();
+    let mut e = Vec::new();
+    let mut m_eff = Vec::new();
+    for (i, name) in names.iter().enumerate() {
+        let vt = &sc.vehicle[*name];
+        let q0 = vt.mass / vt.axles as f64 / 1000.0;
+        let r = vt.resistance_powered.as_ref().unwrap_or(&vt.resistance);
+        let c = |k: usize| r.coefficients[k] + r.per_axle_load_coefficients[k] / q0;
+        let running = (c(0) + c(1) * kmh + c(2) * kmh * kmh) * 1e-3 * vt.mass * g;
+        let (s, half) = (t.state.s[i], 0.5 * vt.length);
+        let n = 400;
+        let mean_kappa = (0..n)
+            .map(|j| kappa(s - half + (j as f64 + 0.5) * 2.0 * half / n as f64))
+            .sum::<f64>()
+            / n as f64;
+        let curving =
+            sc.environment.curving_resistance_coefficient * 1e-3 * vt.mass * g * mean_kappa;
+        let traction = match &vt.traction {
+            Some(name) => {
+                let tr = &sc.traction[name];
+                (tr.notch_power[7] / v).min(tr.notch_max_effort[7])
+            }
+            None => 0.0,
+        };
+        e.push(traction - running - curving);
+        m_eff.push(vt.mass + vt.rotating_mass);
+    }
+    let a = e.iter().sum::<f64>() / m_eff.iter().sum::<f64>();
+    let mut acc = 0.0;
+    let mut worst: f64 = 0.0;
+    for c in 0..t.n - 1 {
+        acc += m_eff[c] * a - e[c];
+        let f = t.state.f_coupler[c];
+        // validation.md: 0.5 % or 1 kN. The midpoint rule over 400 points integrates the
+        // transitions' linear curvature exactly except at the segment ends inside a vehicle
+        // (< 1e-4 of its curving force).
+        worst = worst.max((f - acc).abs());
+        assert!(
+            (f - acc).abs() <= (0.005 * acc.abs()).max(1e3),
+            "coupler {}: {f} N vs independent {acc} N",
+            c + 1
+        );
+    }
+    println!("t = 0: worst coupler difference from the independent calculation {worst:.3e} N");
+    // Beyond validation.md's tolerance: the same formulas coded independently agree to the
+    // midpoint rule's error on the curving force (4e-4 N found), so 1 N would catch a wrong
+    // resistance, rotating mass or traction term that the 1 kN band could hide.
+    assert!(worst < 1.0, "worst difference {worst} N");
+    // The distribution is not trivial: tension at the group front about +175 kN.
+    assert!(t.state.f_coupler[t.group_front] > 100e3);
+}
+
 /// The t = 1 s check above tells a quasi-static start from one that rings: the same train
 /// started with every gear at zero force (centred in its slack) fails it by far.
 #[test]

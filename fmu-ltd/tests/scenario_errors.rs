@@ -37,8 +37,8 @@ fn non_monotonic_envelope() {
         &["draft_gear.loading[2][0]", "0.015", "non-monotonic"],
     );
     refuse(
-        |t| t.replacen("[0.1194, 283.8e3]", "[0.1194, 100.0e3]", 1),
-        &["draft_gear.unloading[2][1]", "100000", "non-monotonic"],
+        |t| t.replacen("[0.1194, 283.8e3]", "[0.1194, 40.0e3]", 1),
+        &["draft_gear.unloading[2][1]", "40000", "non-monotonic"],
     );
 }
 
