@@ -48,8 +48,8 @@ pub const VR_COUPLER_FORCE: u32 = 3000;
 /// Vehicles in the frozen table.
 pub const TABLE_VEHICLES: u32 = 243;
 /// Default internal step limit, s: the convergence study (tests/convergence.rs, benches) shows
-/// the boundary forces within 0.3 % of their peak and speeds within 1e-4 m/s of a 0.1 ms
-/// reference at this step.
+/// the boundary forces within 0.65 % of their peak and the group's speed within 5e-4 m/s of a
+/// 0.25 ms run over the whole 260 s reference run at this step.
 pub const DEFAULT_MAX_STEP: f64 = 1e-3;
 
 /// `nominal` of the coupling variables (DESIGN.md: a typical magnitude, for a master's scaling).
