@@ -600,6 +600,13 @@ impl Model for TrainLtdModel {
                     put(k as f64);
                 }
             }
+            // The boundary couplers' chord geometry (the next sub-step's generalized forces
+            // and boundary work use it); their look-up hints do not change results.
+            for ch in &s.chord {
+                for x in [ch.x, ch.dx_ds[0], ch.dx_ds[1], ch.chord_minus_arc] {
+                    put(x);
+                }
+            }
         } else {
             put(0.0);
         }
@@ -658,6 +665,11 @@ impl Model for TrainLtdModel {
                     for k in h.iter_mut() {
                         *k = next()? as u32;
                     }
+                }
+                for ch in s.chord.iter_mut() {
+                    ch.x = next()?;
+                    ch.dx_ds = [next()?, next()?];
+                    ch.chord_minus_arc = next()?;
                 }
                 Some(s)
             }

@@ -145,29 +145,44 @@ fn bad_scenario_is_refused_at_initialization() {
 
 #[test]
 fn fmu_state_round_trip_is_bit_exact() {
+    // Saved at 2 s (the group on the tangent) and at 20 s (wagon 120 and the remote locomotive
+    // in the 200 m circle, where the boundary couplers' chord differs from the arc): the
+    // continuation after restoring, from the snapshot and from its bytes (deserialized into an
+    // instance that has moved on), repeats every coupler force and every energy bit for bit.
     let log = Logger::silent();
     let mut m = model(false, &log);
     m.enter_initialization(&log).unwrap();
     m.exit_initialization(&log).unwrap();
-    m.do_step(0.0, 2.0, &log).unwrap();
-    let saved = m.save_state();
-    let mut bytes = Vec::new();
-    TrainLtdModel::serialize_state(&saved, &mut bytes);
-    m.do_step(2.0, 0.5, &log).unwrap();
-    let first: Vec<f64> = (1..=242)
-        .map(|i| m.get_real(VR_COUPLER_FORCE + i).unwrap())
-        .collect();
-    let e1 = m.get_real(VR_ENERGY + 4).unwrap();
-    for restore in [saved.clone(), m.deserialize_state(&bytes).unwrap()] {
-        m.restore_state(&restore);
-        m.do_step(2.0, 0.5, &log).unwrap();
-        let again: Vec<f64> = (1..=242)
+    let outputs = |m: &mut TrainLtdModel| -> Vec<f64> {
+        let mut out: Vec<f64> = (1..=242)
             .map(|i| m.get_real(VR_COUPLER_FORCE + i).unwrap())
             .collect();
-        assert_eq!(first, again);
-        assert_eq!(e1, m.get_real(VR_ENERGY + 4).unwrap());
+        out.extend((0..9).map(|k| m.get_real(VR_ENERGY + k).unwrap()));
+        out
+    };
+    let mut t = 0.0;
+    for save_at in [2.0, 20.0] {
+        m.do_step(t, save_at - t, &log).unwrap();
+        let saved = m.save_state();
+        let mut bytes = Vec::new();
+        TrainLtdModel::serialize_state(&saved, &mut bytes);
+        m.do_step(save_at, 0.5, &log).unwrap();
+        let first = outputs(&mut m);
+        for restore in [saved.clone(), m.deserialize_state(&bytes).unwrap()] {
+            m.restore_state(&restore);
+            m.do_step(save_at, 0.5, &log).unwrap();
+            let again = outputs(&mut m);
+            for (k, (a, b)) in first.iter().zip(&again).enumerate() {
+                assert_eq!(
+                    a.to_bits(),
+                    b.to_bits(),
+                    "saved at {save_at} s: output {k}: {a} vs {b}"
+                );
+            }
+        }
+        assert!(m.deserialize_state(&bytes[..bytes.len() - 8]).is_err());
+        t = save_at + 0.5;
     }
-    assert!(m.deserialize_state(&bytes[..bytes.len() - 8]).is_err());
 }
 
 #[test]
