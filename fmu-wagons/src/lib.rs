@@ -9,4 +9,5 @@ pub mod contact;
 pub mod data;
 pub mod dynamics;
 pub mod elements;
+pub mod group;
 pub mod track;

@@ -96,10 +96,13 @@ fn one_side_lifts_off() {
 #[test]
 fn rim_stop_beyond_the_clearance() {
     let p = plate();
+    // The sliding-friction slider unstressed at the displacement: only the rim acts.
     let h = |u: Vector3<f64>| {
-        p.evaluate(&CentrePlateState::default(), &motion(u, Vector3::zeros()))
-            .0
-            .force
+        let st = CentrePlateState {
+            slip: [u.x, u.y],
+            ..CentrePlateState::default()
+        };
+        p.evaluate(&st, &motion(u, Vector3::zeros())).0.force
     };
     assert_eq!(h(Vector3::new(0.0029, 0.0, -0.001)).x, 0.0);
     // 1 mm beyond the 3 mm clearance: 175 kN, radial, any direction (1e-6 relative)
@@ -108,6 +111,33 @@ fn rim_stop_beyond_the_clearance() {
     let d = 0.004 / 2f64.sqrt();
     let f = h(Vector3::new(-d, d, -0.001));
     assert!((f.x - 175e3 / 2f64.sqrt()).abs() < 0.2 && (f.y + 175e3 / 2f64.sqrt()).abs() < 0.2);
+}
+
+/// Horizontal sliding in the bowl: stick with the slider's stiffness, then sliding at mu N in
+/// the direction opposing the motion, within the rim clearance (the same friction coefficient
+/// as the yaw friction: one surface).
+#[test]
+fn plate_slides_in_the_bowl_at_mu_n() {
+    let p = plate();
+    let n = 118550.0 / 2.0 * 9.81;
+    let uz = -n / 876e6;
+    let st = CentrePlateState::default();
+    // 0.1 mm: stick, F = -k u.
+    let (w, s1) = p.evaluate(&st, &motion(Vector3::new(1e-4, 0.0, uz), Vector3::zeros()));
+    assert!((w.force.x + p.horizontal_stick_stiffness * 1e-4).abs() < 1e-6);
+    assert_eq!(s1.slip, [0.0, 0.0]);
+    // 2 mm diagonally: slipping, |F| = mu N opposite to the displacement (1e-9 relative).
+    let d = 0.002 / 2f64.sqrt();
+    let (w, s2) = p.evaluate(&st, &motion(Vector3::new(d, -d, uz), Vector3::zeros()));
+    let cap = p.yaw_friction * n;
+    let f = w.force.x.hypot(w.force.y);
+    assert!((f / cap - 1.0).abs() < 1e-9, "{f} vs {cap}");
+    assert!(w.force.x < 0.0 && w.force.y > 0.0);
+    // The slip coordinate moved so that the slider holds exactly the cap there.
+    let back = p
+        .evaluate(&s2, &motion(Vector3::new(d, -d, uz), Vector3::zeros()))
+        .0;
+    assert!((back.force.x.hypot(back.force.y) / cap - 1.0).abs() < 1e-9);
 }
 
 #[test]

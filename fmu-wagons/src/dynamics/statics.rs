@@ -16,6 +16,10 @@ pub struct NewtonSettings {
     pub max_iterations: usize,
     /// Finite-difference increment of unknown i, relative to its scale: `fd_relative * scale[i]`.
     pub fd_relative: f64,
+    /// Added to every diagonal entry of the Jacobian, relative to its largest entry: a
+    /// proximal term that keeps directions without stiffness (a body free within a clearance)
+    /// where they are instead of making the Jacobian singular; 0 for plain Newton.
+    pub regularization: f64,
 }
 
 /// Outcome of a converged solve.
@@ -86,6 +90,17 @@ pub fn newton<E>(
                 jac[(i, j)] = (rp[i] - r[i]) / d;
             }
         }
+        if settings.regularization > 0.0 {
+            let mut big = 0.0_f64;
+            for j in 0..n {
+                for i in 0..n {
+                    big = big.max(jac[(i, j)].abs());
+                }
+            }
+            for i in 0..n {
+                jac[(i, i)] += settings.regularization * big;
+            }
+        }
         let rhs = Mat::<f64>::from_fn(n, 1, |i, _| -r[i]);
         let dx = jac.partial_piv_lu().solve(&rhs);
         if (0..n).any(|i| !dx[(i, 0)].is_finite()) {
@@ -152,6 +167,7 @@ mod tests {
                 tolerance: 1e-12,
                 max_iterations: 50,
                 fd_relative: 1e-6,
+                regularization: 0.0,
             },
         )
         .unwrap();
@@ -191,6 +207,7 @@ mod tests {
                 tolerance: 1e-10,
                 max_iterations: 20,
                 fd_relative: 1e-7,
+                regularization: 0.0,
             },
         )
         .unwrap_err();

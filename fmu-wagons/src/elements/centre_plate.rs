@@ -25,11 +25,13 @@ use nalgebra::Vector3;
 use super::{slider, RelativeMotion, Wrench};
 use crate::data::WagonData;
 
-/// The hidden state of the centre plate: the yaw friction slider's slip angle, rad.
+/// The hidden state of the centre plate: the friction sliders' slip coordinates.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CentrePlateState {
     /// Relative yaw angle at which the yaw slider is unstressed, rad.
     pub yaw_slip: f64,
+    /// Relative horizontal position (x, y) at which the sliding-friction slider is unstressed, m.
+    pub slip: [f64; 2],
 }
 
 /// One centre plate.
@@ -47,6 +49,8 @@ pub struct CentrePlate {
     pub yaw_friction: f64,
     /// Stick stiffness of the yaw slider, N m/rad.
     pub yaw_stick_stiffness: f64,
+    /// Stick stiffness of the horizontal sliding-friction slider, N/m.
+    pub horizontal_stick_stiffness: f64,
 }
 
 /// The centre plate's forces, for tests and outputs.
@@ -73,6 +77,7 @@ impl CentrePlate {
             rim_stiffness: c.rim_stiffness,
             yaw_friction: c.yaw_friction,
             yaw_stick_stiffness: c.yaw_stick_stiffness,
+            horizontal_stick_stiffness: c.horizontal_stick_stiffness,
         }
     }
 
@@ -131,12 +136,27 @@ impl CentrePlate {
         // rim: a radial stop beyond the play
         let rho = u.x.hypot(u.y);
         let over = rho - self.rim_clearance;
-        let (fx, fy) = if over > 0.0 {
+        let (mut fx, mut fy) = if over > 0.0 {
             let k = -self.rim_stiffness * over / rho;
             (k * u.x, k * u.y)
         } else {
             (0.0, 0.0)
         };
+        // Sliding friction of the plate in the bowl (the same surface and coefficient as the
+        // yaw friction), a 2-D elasto-plastic slider: without it the carbody would float
+        // undamped within the rim clearance.
+        let k_h = self.horizontal_stick_stiffness;
+        let (tx, ty) = (-k_h * (u.x - state.slip[0]), -k_h * (u.y - state.slip[1]));
+        let cap = (self.yaw_friction * normal).max(0.0);
+        let t = tx.hypot(ty);
+        let (sx, sy, slip) = if t <= cap {
+            (tx, ty, state.slip)
+        } else {
+            let (sx, sy) = (tx * cap / t, ty * cap / t);
+            (sx, sy, [u.x + sx / k_h, u.y + sy / k_h])
+        };
+        fx += sx;
+        fy += sy;
 
         let breakaway = self.yaw_friction * normal * (2.0 / 3.0) * r;
         let (mz, yaw_slip) = slider(self.yaw_stick_stiffness, th.z, state.yaw_slip, breakaway);
@@ -150,7 +170,7 @@ impl CentrePlate {
                 contact_half_angle: alpha,
                 breakaway_torque: breakaway,
             },
-            CentrePlateState { yaw_slip },
+            CentrePlateState { yaw_slip, slip },
         )
     }
 }

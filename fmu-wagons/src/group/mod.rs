@@ -1,0 +1,987 @@
+//! The assembled four-wagon group: bodies in their track frames, the bogie elements between
+//! them, wheel-rail contact at all 32 wheels, the draft gears inside the group, the running and
+//! curving resistance, and the two boundary forces.
+//!
+//! One force evaluation ([`WagonGroup::accelerations`]), in stages:
+//! 1. `frames`: every body's track frame at its own arc length (hinted route lookups) and its
+//!    kinematics ([`BodyKinematics`]); gravity on every body;
+//! 2. `suspension`: each element's relative motion between its two bodies, its wrench (trial
+//!    hidden states kept apart), applied to both bodies;
+//! 3. `contact`: per wheelset the rail forces at its own pose, spin from the torque balance;
+//! 4. `couplers`: the draft gears between the wagons (pivot to pivot), the boundary forces, the
+//!    running and curving resistance at rail height;
+//! 5. `dynamics`: per body the equations of motion in its frame give the accelerations.
+
+pub mod initial;
+pub mod layout;
+
+pub use initial::{QuasiStatic, SolverSettings};
+
+use std::path::Path;
+
+use fmu_ltd::draft_gear::{DraftGear, GearState};
+use fmu_ltd::resistance::{opposing, RunningResistance};
+use fmu_ltd::route::{Route, RouteHint};
+use fmu_ltd::Scenario;
+use nalgebra::{Matrix3, Vector3};
+
+use crate::contact::creep::WheelsetMotion;
+use crate::contact::wheelset::{
+    ContactError, ContactSettings, WheelsetContactModel, WheelsetForces, WheelsetPose,
+};
+use crate::data::WagonData;
+use crate::dynamics::body::{slot, BodyKinematics, Joint};
+use crate::dynamics::integrator::Dynamics;
+use crate::elements::{
+    AdapterPad, BolsterGib, CentrePlate, CentrePlateState, ColumnSide, FrictionWedge,
+    RelativeMotion, SideBearing, SpringNest, WedgeState, Wrench,
+};
+use crate::track::Frame;
+use layout::{
+    bogie_x, BodyKind, BodySpec, BODIES_PER_WAGON, BOLSTER, CARBODY, SIDE_FRAME, WHEELSET,
+};
+
+/// Wagons in the group.
+pub const WAGONS: usize = 4;
+/// Wheelsets in the group.
+pub const WHEELSETS: usize = 4 * WAGONS;
+
+/// Direction of the boundary forces (DESIGN.md `boundary.force_direction`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ForceDirection {
+    /// Along the track tangent at the coupler pivot.
+    Tangential,
+    /// Along the line from the pivot to the neighbour's pivot.
+    CouplerLine,
+}
+
+/// The group's inputs from the rest of the train.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoundaryInputs {
+    /// Force in coupler 120 (front), tension positive (pulls wagon 120 forward), N.
+    pub front_force: f64,
+    /// Force in coupler 116 (rear), tension positive (pulls wagon 117 back), N.
+    pub rear_force: f64,
+    /// Arc length (m) and lateral offset (m, left +) of the front neighbour's pivot.
+    pub front_neighbour: (f64, f64),
+    /// The same for the rear neighbour.
+    pub rear_neighbour: (f64, f64),
+}
+
+/// Why an evaluation or step failed. A derailment is a result, not a fault.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GroupError {
+    /// A wheelset reached the flange-climb limit.
+    #[error("derailment: {body} ({side} wheel) reached the flange-climb limit at y = {y:.4} m, s = {s:.2} m, t = {t:.4} s")]
+    Derailment {
+        /// Which wheelset (`wagon 120 axle 1`).
+        body: String,
+        /// `left` or `right`.
+        side: &'static str,
+        /// Its lateral shift, m.
+        y: f64,
+        /// Its arc length, m.
+        s: f64,
+        /// Time, s.
+        t: f64,
+    },
+    /// Any other failure: names the body (wagon, axle) and time.
+    #[error("{body} at t = {t:.6} s: {message}")]
+    Fault {
+        /// Which body or element.
+        body: String,
+        /// Time, s.
+        t: f64,
+        /// What went wrong.
+        message: String,
+    },
+    /// The data could not be used.
+    #[error("{0}")]
+    Data(String),
+}
+
+/// An element of type `E` between body `a` (at body-fixed `ra`) and body `b` (at `rb`).
+#[derive(Debug, Clone)]
+struct Link<E> {
+    element: E,
+    a: usize,
+    ra: Vector3<f64>,
+    b: usize,
+    rb: Vector3<f64>,
+}
+
+/// A draft gear between two carbodies of the group: `rear` wagon's front pivot to the `front`
+/// wagon's rear pivot.
+#[derive(Debug, Clone)]
+struct Coupler {
+    rear: usize,
+    front: usize,
+    r_rear: Vector3<f64>,
+    r_front: Vector3<f64>,
+}
+
+/// Per-wheelset bookkeeping.
+#[derive(Debug, Clone, Copy)]
+struct WheelsetSlot {
+    body: usize,
+    /// Committed spin speed (the next evaluation's guess), rad/s.
+    spin: f64,
+    /// Spin speed of the last evaluation (committed by `commit`).
+    spin_trial: f64,
+    /// Longitudinal acceleration of the last accepted step (for the spin-up torque), m/s^2.
+    accel: f64,
+    /// The same from the last evaluation (committed by `commit`).
+    accel_trial: f64,
+}
+
+/// Per-wagon resistance data (reused from the train model).
+#[derive(Debug, Clone, Copy)]
+struct WagonResistance {
+    running: RunningResistance,
+    /// Curving resistance per rad of |curvature| integral over the wagon, N.
+    curving_per_rad: f64,
+    half_length: f64,
+}
+
+/// The assembled group and its state.
+pub struct WagonGroup {
+    /// Bodies, in layout order.
+    pub bodies: Vec<BodySpec>,
+    /// Length of the coordinate vector.
+    pub dofs: usize,
+    /// Number of the front wagon in the train (120).
+    pub front_wagon: usize,
+    route: Route,
+    gravity: f64,
+    /// Wheelset spin inertia about the axle, kg m^2, and rolling radius, m.
+    spin_inertia: f64,
+    rolling_radius: f64,
+    pads: Vec<Link<AdapterPad>>,
+    springs: Vec<Link<SpringNest>>,
+    wedges: Vec<Link<FrictionWedge>>,
+    /// The same wedges with both friction coefficients zero (for the static solve).
+    wedges_free: Vec<FrictionWedge>,
+    wedge_state: Vec<WedgeState>,
+    wedge_trial: Vec<WedgeState>,
+    gibs: Vec<Link<BolsterGib>>,
+    plates: Vec<Link<CentrePlate>>,
+    plate_state: Vec<CentrePlateState>,
+    plate_trial: Vec<CentrePlateState>,
+    bearings: Vec<Link<SideBearing>>,
+    contact: WheelsetContactModel,
+    wheelsets: Vec<WheelsetSlot>,
+    gear: DraftGear,
+    neutral_pivot_length: f64,
+    couplers: Vec<Coupler>,
+    gear_state: Vec<GearState>,
+    gear_trial: Vec<GearState>,
+    /// Front pivot of the front wagon and rear pivot of the rear wagon (carbody-fixed).
+    front_pivot: Vector3<f64>,
+    rear_pivot: Vector3<f64>,
+    pivot_height: f64,
+    resistance: Vec<WagonResistance>,
+    inv_v_reg: f64,
+    /// Boundary inputs and how they are applied.
+    pub inputs: BoundaryInputs,
+    /// Direction of the boundary forces.
+    pub force_direction: ForceDirection,
+    /// Whether friction elements act (false: the static check's "friction set to zero").
+    pub friction: bool,
+    // Scratch of one evaluation (allocated once).
+    hints: Vec<RouteHint>,
+    pivot_hints: [RouteHint; 2],
+    curv_hints: Vec<[u32; 2]>,
+    kin: Vec<BodyKinematics>,
+    force: Vec<Vector3<f64>>,
+    moment: Vec<Vector3<f64>>,
+    /// Per wheelset, the rail forces of the last evaluation.
+    pub wheel_forces: Vec<WheelsetForces>,
+    /// Coupler forces inside the group of the last evaluation (front to rear: 119, 118, 117), N.
+    pub coupler_forces: [f64; WAGONS - 1],
+}
+
+impl std::fmt::Debug for WagonGroup {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("WagonGroup")
+            .field("bodies", &self.bodies.len())
+            .field("dofs", &self.dofs)
+            .finish()
+    }
+}
+
+fn frame_from_route(s: f64, k: &fmu_ltd::route::FrameKinematics) -> Frame {
+    let r = &k.rotation;
+    Frame {
+        s,
+        position: Vector3::from(k.position),
+        rotation: Matrix3::new(
+            r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
+        ),
+        omega: Vector3::from(k.omega),
+        omega_rate: Vector3::from(k.omega_rate),
+        curvature: k.curvature,
+        cant_angle: k.cant_angle,
+        grade: k.grade,
+    }
+}
+
+/// Small rotation vector of the relative rotation `R` (axial vector of its skew part; exact to
+/// O(theta^3), far below the elements' resolution at the group's angles of a few 10 mrad).
+#[inline]
+fn small_rotation(r: &Matrix3<f64>) -> Vector3<f64> {
+    Vector3::new(
+        0.5 * (r[(2, 1)] - r[(1, 2)]),
+        0.5 * (r[(0, 2)] - r[(2, 0)]),
+        0.5 * (r[(1, 0)] - r[(0, 1)]),
+    )
+}
+
+impl WagonGroup {
+    /// Assemble the group from the wagon data, its contact settings (with `base_dir` for the
+    /// profile and table paths), the train scenario (route, gear, resistances) and the train's
+    /// front group wagon number. Bodies start at the nominal assembly with wagon centres at
+    /// `centres` (m, front wagon first), all at speed 0.
+    pub fn new(
+        wagon: &WagonData,
+        contact: &ContactSettings,
+        base_dir: &Path,
+        scenario: &Scenario,
+    ) -> Result<WagonGroup, GroupError> {
+        let contact = WheelsetContactModel::new(contact, base_dir)
+            .map_err(|e| GroupError::Data(format!("wheel-rail contact: {e}")))?;
+        let route = Route::from_data(&scenario.route);
+        let gravity = scenario.environment.gravity;
+        let group = &scenario.consist.group;
+        if group.front < group.rear || group.front - group.rear + 1 != WAGONS {
+            return Err(GroupError::Data(format!(
+                "scenario consist.group: the group must be {WAGONS} wagons, got {}..{}",
+                group.rear, group.front
+            )));
+        }
+        let mut bodies = Vec::new();
+        let mut offset = 0;
+        for w in 0..WAGONS {
+            let (b, next) = layout::wagon_bodies(wagon, w, offset);
+            bodies.extend(b);
+            offset = next;
+        }
+        let dofs = offset;
+        let id = |w: usize, local: usize| w * BODIES_PER_WAGON + local;
+        // Body-fixed vector of a point given in wagon coordinates.
+        let rel = |bodies: &Vec<BodySpec>, body: usize, p: Vector3<f64>| p - bodies[body].nominal;
+        let mut pads = Vec::new();
+        let mut springs = Vec::new();
+        let mut wedges = Vec::new();
+        let mut gibs = Vec::new();
+        let mut plates = Vec::new();
+        let mut bearings = Vec::new();
+        let pad = AdapterPad::from_data(wagon);
+        let nest = SpringNest::from_data(wagon);
+        let gib = BolsterGib::from_data(wagon);
+        let plate = CentrePlate::from_data(wagon);
+        let bearing = SideBearing::from_data(wagon);
+        for w in 0..WAGONS {
+            for b in 0..2 {
+                let bx = Vector3::new(bogie_x(wagon, b), 0.0, 0.0);
+                let bolster = id(w, BOLSTER + b);
+                let carbody = id(w, CARBODY);
+                for side in 0..2 {
+                    let frame = id(w, SIDE_FRAME + 2 * b + side);
+                    for (axle_in_bogie, pts) in AdapterPad::points(wagon).iter().enumerate() {
+                        let p = pts[side] + bx;
+                        let ws = id(w, WHEELSET + 2 * b + axle_in_bogie);
+                        pads.push(Link {
+                            element: pad,
+                            a: frame,
+                            ra: rel(&bodies, frame, p),
+                            b: ws,
+                            rb: rel(&bodies, ws, p),
+                        });
+                    }
+                    let p = SpringNest::points(wagon)[side] + bx;
+                    springs.push(Link {
+                        element: nest,
+                        a: frame,
+                        ra: rel(&bodies, frame, p),
+                        b: bolster,
+                        rb: rel(&bodies, bolster, p),
+                    });
+                    for (col, column) in [ColumnSide::Ahead, ColumnSide::Behind].iter().enumerate()
+                    {
+                        let p = FrictionWedge::points(wagon)[side][col] + bx;
+                        wedges.push(Link {
+                            element: FrictionWedge::from_data(wagon, *column),
+                            a: frame,
+                            ra: rel(&bodies, frame, p),
+                            b: bolster,
+                            rb: rel(&bodies, bolster, p),
+                        });
+                    }
+                    let p = BolsterGib::points(wagon)[side] + bx;
+                    gibs.push(Link {
+                        element: gib,
+                        a: frame,
+                        ra: rel(&bodies, frame, p),
+                        b: bolster,
+                        rb: rel(&bodies, bolster, p),
+                    });
+                    let p = SideBearing::points(wagon)[side] + bx;
+                    bearings.push(Link {
+                        element: bearing,
+                        a: bolster,
+                        ra: rel(&bodies, bolster, p),
+                        b: carbody,
+                        rb: rel(&bodies, carbody, p),
+                    });
+                }
+                let p = CentrePlate::point(wagon) + bx;
+                plates.push(Link {
+                    element: plate,
+                    a: bolster,
+                    ra: rel(&bodies, bolster, p),
+                    b: carbody,
+                    rb: rel(&bodies, carbody, p),
+                });
+            }
+        }
+        let g = &wagon.geometry;
+        let pivot_front = Vector3::new(g.coupler_pivot_offset, 0.0, g.coupler_pivot_height);
+        let pivot_rear = Vector3::new(-g.coupler_pivot_offset, 0.0, g.coupler_pivot_height);
+        let cb_nominal = bodies[CARBODY].nominal;
+        let couplers = (0..WAGONS - 1)
+            .map(|w| Coupler {
+                rear: id(w + 1, CARBODY),
+                front: id(w, CARBODY),
+                r_rear: pivot_front - cb_nominal,
+                r_front: pivot_rear - cb_nominal,
+            })
+            .collect();
+        let wheelsets = (0..WAGONS)
+            .flat_map(|w| (0..4).map(move |a| id(w, WHEELSET + a)))
+            .map(|body| WheelsetSlot {
+                body,
+                spin: f64::NAN,
+                spin_trial: f64::NAN,
+                accel: 0.0,
+                accel_trial: 0.0,
+            })
+            .collect();
+        // Resistances of the group's wagons, as the train model computes them.
+        let mut resistance = Vec::new();
+        for w in 0..WAGONS {
+            let number = group.front - w;
+            let vt = vehicle_type(scenario, number).ok_or_else(|| {
+                GroupError::Data(format!(
+                    "scenario: no vehicle number {number} in the consist"
+                ))
+            })?;
+            resistance.push(WagonResistance {
+                running: RunningResistance::new(&vt.resistance, vt.mass, vt.axles, gravity),
+                curving_per_rad: scenario.environment.curving_resistance_coefficient
+                    * 1e-3
+                    * vt.mass
+                    * gravity
+                    / vt.length,
+                half_length: 0.5 * vt.length,
+            });
+        }
+        let mut free = wagon.clone();
+        free.friction_wedge.column_friction = 0.0;
+        free.friction_wedge.slope_friction = 0.0;
+        let wedges_free = wedges
+            .iter()
+            .enumerate()
+            .map(|(k, _)| {
+                let column = if k % 2 == 0 {
+                    ColumnSide::Ahead
+                } else {
+                    ColumnSide::Behind
+                };
+                FrictionWedge::from_data(&free, column)
+            })
+            .collect();
+        let n_bodies = bodies.len();
+        let n_wedges = wedges.len();
+        let n_plates = plates.len();
+        Ok(WagonGroup {
+            dofs,
+            front_wagon: group.front,
+            route,
+            gravity,
+            spin_inertia: wagon.wheelset.inertia[1],
+            rolling_radius: wagon.wheelset.rolling_radius,
+            pads,
+            springs,
+            wedges,
+            wedges_free,
+            wedge_state: vec![WedgeState::default(); n_wedges],
+            wedge_trial: vec![WedgeState::default(); n_wedges],
+            gibs,
+            plates,
+            plate_state: vec![CentrePlateState::default(); n_plates],
+            plate_trial: vec![CentrePlateState::default(); n_plates],
+            bearings,
+            contact,
+            wheelsets,
+            gear: DraftGear::from_data(&scenario.draft_gear),
+            neutral_pivot_length: wagon.draft_gear.neutral_pivot_length,
+            couplers,
+            gear_state: vec![GearState::default(); WAGONS - 1],
+            gear_trial: vec![GearState::default(); WAGONS - 1],
+            front_pivot: pivot_front - cb_nominal,
+            rear_pivot: pivot_rear - cb_nominal,
+            pivot_height: g.coupler_pivot_height,
+            resistance,
+            inv_v_reg: 1.0 / scenario.solver.resistance_regularisation_speed,
+            inputs: BoundaryInputs {
+                front_force: 0.0,
+                rear_force: 0.0,
+                front_neighbour: (0.0, 0.0),
+                rear_neighbour: (0.0, 0.0),
+            },
+            force_direction: ForceDirection::Tangential,
+            friction: true,
+            hints: vec![RouteHint::default(); n_bodies],
+            pivot_hints: [RouteHint::default(), RouteHint::default()],
+            curv_hints: vec![[0, 0]; WAGONS],
+            kin: Vec::with_capacity(n_bodies),
+            force: vec![Vector3::zeros(); n_bodies],
+            moment: vec![Vector3::zeros(); n_bodies],
+            wheel_forces: vec![WheelsetForces::default(); WHEELSETS],
+            coupler_forces: [0.0; WAGONS - 1],
+            bodies,
+        })
+    }
+
+    /// Assemble the group from a wagon data file and a train scenario file; returns it with the
+    /// wagon file's solver settings. Contact paths are relative to the wagon file's directory.
+    pub fn load(
+        wagon_file: &Path,
+        scenario_file: &Path,
+    ) -> Result<(WagonGroup, SolverSettings), GroupError> {
+        let wagon = WagonData::load(wagon_file).map_err(|e| GroupError::Data(e.to_string()))?;
+        let scenario =
+            Scenario::load(scenario_file).map_err(|e| GroupError::Data(e.to_string()))?;
+        let name = wagon_file.display().to_string();
+        let contact = ContactSettings::from_table(&wagon.contact, &name)?;
+        let solver = SolverSettings::from_table(&wagon.solver, &name)?;
+        let dir = wagon_file.parent().unwrap_or(Path::new("."));
+        Ok((WagonGroup::new(&wagon, &contact, dir, &scenario)?, solver))
+    }
+
+    /// The draft-gear characteristic of the couplers inside the group.
+    pub fn draft_gear(&self) -> &DraftGear {
+        &self.gear
+    }
+
+    /// Neutral pivot-to-pivot length of the couplers inside the group, m.
+    pub fn neutral_pivot_length(&self) -> f64 {
+        self.neutral_pivot_length
+    }
+
+    /// Carbody-fixed coupler pivots (front, rear), m from the carbody centre of mass.
+    pub fn pivots(&self) -> (Vector3<f64>, Vector3<f64>) {
+        (self.front_pivot, self.rear_pivot)
+    }
+
+    /// Running plus curving resistance of wagon `w` with its centre at `s` at speed `v`, N
+    /// (magnitude, opposing the motion).
+    pub fn wagon_resistance(&self, w: usize, s: f64, v: f64) -> f64 {
+        let r = self.resistance[w];
+        r.running.magnitude(v)
+            + r.curving_per_rad
+                * (self.route.abs_curvature_integral(s + r.half_length)
+                    - self.route.abs_curvature_integral(s - r.half_length))
+    }
+
+    /// Vertical stiffness of one adapter pad, one spring nest and one centre plate, N/m (for
+    /// the static solve's starting guess).
+    pub fn support_stiffness(&self) -> (f64, f64, f64) {
+        (
+            self.pads[0].element.stiffness.z,
+            self.springs[0].element.stiffness.z,
+            self.plates[0].element.vertical_stiffness,
+        )
+    }
+
+    /// Wheelset spin inertia about its axle (kg m^2) and rolling radius (m).
+    pub fn wheelset_spin(&self) -> (f64, f64) {
+        (self.spin_inertia, self.rolling_radius)
+    }
+
+    /// Number of bodies.
+    pub fn body_count(&self) -> usize {
+        self.bodies.len()
+    }
+
+    /// The route.
+    pub fn route(&self) -> &Route {
+        &self.route
+    }
+
+    /// The contact model.
+    pub fn contact_model(&self) -> &WheelsetContactModel {
+        &self.contact
+    }
+
+    /// Gravitational acceleration, m/s^2.
+    pub fn gravity(&self) -> f64 {
+        self.gravity
+    }
+
+    /// Index of a body.
+    pub fn body_index(wagon: usize, local: usize) -> usize {
+        wagon * BODIES_PER_WAGON + local
+    }
+
+    /// The coordinates of the nominal assembly with the wagon centres at `centres` (m, front
+    /// wagon first), every body at speed `v` (m/s) along its frame: returns (q, u).
+    pub fn nominal_state(&self, centres: &[f64; WAGONS], v: f64) -> (Vec<f64>, Vec<f64>) {
+        let mut q = vec![0.0; self.dofs];
+        let mut u = vec![0.0; self.dofs];
+        for b in &self.bodies {
+            let o = b.offset;
+            q[o + slot::S] = centres[b.wagon] + b.nominal.x;
+            q[o + slot::Y] = b.nominal.y;
+            q[o + slot::Z] = b.nominal.z;
+            u[o + slot::S] = v;
+        }
+        (q, u)
+    }
+
+    /// A body's coordinates and rates in the 6-slot layout.
+    #[inline]
+    pub fn unpack(&self, body: usize, x: &[f64]) -> [f64; 6] {
+        let b = &self.bodies[body];
+        let o = b.offset;
+        match b.joint {
+            Joint::Free => [x[o], x[o + 1], x[o + 2], x[o + 3], x[o + 4], x[o + 5]],
+            Joint::Wheelset => [x[o], x[o + 1], x[o + 2], x[o + 3], 0.0, x[o + 4]],
+        }
+    }
+
+    #[inline]
+    fn pack(&self, body: usize, v: &[f64; 6], x: &mut [f64]) {
+        let b = &self.bodies[body];
+        let o = b.offset;
+        match b.joint {
+            Joint::Free => x[o..o + 6].copy_from_slice(v),
+            Joint::Wheelset => {
+                x[o..o + 4].copy_from_slice(&v[..4]);
+                x[o + 4] = v[slot::YAW];
+            }
+        }
+    }
+
+    /// Kinematics of every body of the last evaluation.
+    pub fn kinematics(&self) -> &[BodyKinematics] {
+        &self.kin
+    }
+
+    /// The relative motion of link `l`'s body B to body A at its point.
+    #[inline]
+    fn relative<E>(&self, l: &Link<E>) -> RelativeMotion {
+        let (ka, kb) = (&self.kin[l.a], &self.kin[l.b]);
+        let pa = ka.point(&l.ra);
+        let pb = kb.point(&l.rb);
+        let rt = ka.rotation.transpose();
+        let displacement = rt * (pb - pa);
+        let omega_a = rt * ka.angular_velocity;
+        let velocity = rt * (kb.point_velocity(&l.rb) - ka.point_velocity(&l.ra))
+            - omega_a.cross(&displacement);
+        RelativeMotion {
+            displacement,
+            velocity,
+            rotation: small_rotation(&(rt * kb.rotation)),
+            angular_velocity: rt * (kb.angular_velocity - ka.angular_velocity),
+        }
+    }
+
+    /// Apply a wrench (in A's axes) to B at its point and the opposite to A at its point.
+    #[inline]
+    fn apply<E>(&mut self, l: &Link<E>, w: &Wrench) {
+        let ra = self.kin[l.a].rotation;
+        let f = ra * w.force;
+        let m = ra * w.moment;
+        let arm_b = self.kin[l.b].rotation * l.rb;
+        let arm_a = ra * l.ra;
+        self.force[l.b] += f;
+        self.moment[l.b] += m + arm_b.cross(&f);
+        self.force[l.a] -= f;
+        self.moment[l.a] -= m + arm_a.cross(&f);
+    }
+
+    /// A force `f` (global) at a global point `p` on body `b`.
+    #[inline]
+    fn apply_point_force(&mut self, b: usize, p: &Vector3<f64>, f: &Vector3<f64>) {
+        let arm = p - self.kin[b].position;
+        self.force[b] += f;
+        self.moment[b] += arm.cross(f);
+    }
+
+    /// Stage 1: frames and kinematics; gravity.
+    fn frames(&mut self, t: f64, q: &[f64], u: &[f64]) -> Result<(), GroupError> {
+        self.kin.clear();
+        for i in 0..self.bodies.len() {
+            let q6 = self.unpack(i, q);
+            let u6 = self.unpack(i, u);
+            if !self.route.contains(q6[slot::S]) {
+                return Err(GroupError::Fault {
+                    body: self.bodies[i].describe(self.front_wagon),
+                    t,
+                    message: format!(
+                        "arc length {} m is outside the route [{}, {}] m",
+                        q6[slot::S],
+                        self.route.start(),
+                        self.route.end()
+                    ),
+                });
+            }
+            let k = self
+                .route
+                .kinematics_hinted(q6[slot::S], &mut self.hints[i]);
+            let frame = frame_from_route(q6[slot::S], &k);
+            self.kin.push(BodyKinematics::new(&frame, &q6, &u6));
+            self.force[i] = Vector3::new(0.0, 0.0, -self.bodies[i].inertia.mass * self.gravity);
+            self.moment[i] = Vector3::zeros();
+        }
+        Ok(())
+    }
+
+    /// Stage 2: the bogie elements.
+    fn suspension(&mut self) {
+        let pads = std::mem::take(&mut self.pads);
+        for l in &pads {
+            let w = l.element.wrench(&self.relative(l));
+            self.apply(l, &w);
+        }
+        self.pads = pads;
+        let springs = std::mem::take(&mut self.springs);
+        for l in &springs {
+            let w = l.element.wrench(&self.relative(l));
+            self.apply(l, &w);
+        }
+        self.springs = springs;
+        let gibs = std::mem::take(&mut self.gibs);
+        for l in &gibs {
+            let w = l.element.wrench(&self.relative(l));
+            self.apply(l, &w);
+        }
+        self.gibs = gibs;
+        let bearings = std::mem::take(&mut self.bearings);
+        for l in &bearings {
+            let w = l.element.wrench(&self.relative(l));
+            self.apply(l, &w);
+        }
+        self.bearings = bearings;
+        let wedges = std::mem::take(&mut self.wedges);
+        for (k, l) in wedges.iter().enumerate() {
+            let m = self.relative(l);
+            let (w, trial) = if self.friction {
+                l.element.evaluate(&self.wedge_state[k], &m)
+            } else {
+                self.wedges_free[k].evaluate(&self.wedge_state[k], &m)
+            };
+            self.wedge_trial[k] = trial;
+            self.apply(l, &w);
+        }
+        self.wedges = wedges;
+        let plates = std::mem::take(&mut self.plates);
+        for (k, l) in plates.iter().enumerate() {
+            let m = self.relative(l);
+            // The plate's friction stays on in the static solve (the carbody was set down
+            // centred and friction holds it there): without it the carbody's lateral, yaw and
+            // longitudinal positions within the rim clearance would be undetermined.
+            let (w, trial) = l.element.evaluate(&self.plate_state[k], &m);
+            self.plate_trial[k] = trial;
+            self.apply(l, &w);
+        }
+        self.plates = plates;
+    }
+
+    /// Stage 3: wheel-rail contact.
+    fn contact(&mut self, t: f64) -> Result<(), GroupError> {
+        for k in 0..self.wheelsets.len() {
+            let ws = self.wheelsets[k];
+            let kin = &self.kin[ws.body];
+            let p = kin.frame.rotation.transpose() * (kin.position - kin.frame.position);
+            // The pose is the wheelset's own coordinates; recover roll and yaw from its
+            // rotation relative to the frame (R_b = Rz(yaw) Rx(roll)).
+            let rb = kin.frame.rotation.transpose() * kin.rotation;
+            let roll = rb[(2, 1)].atan2(rb[(2, 2)]);
+            let yaw = (-rb[(0, 1)]).atan2(rb[(1, 1)]);
+            let pose = WheelsetPose {
+                y: p.y,
+                z: p.z,
+                roll,
+                yaw,
+            };
+            let v = kin.track_velocity();
+            let w = kin.track_angular_velocity();
+            let motion = WheelsetMotion {
+                forward_speed: v.x,
+                lateral_velocity: v.y,
+                vertical_velocity: v.z,
+                yaw,
+                yaw_rate: w.z,
+                roll,
+                roll_rate: w.x,
+            };
+            let torque = self.spin_inertia * ws.accel / self.rolling_radius;
+            let r = self
+                .contact
+                .evaluate(&pose, &motion, torque, ws.spin)
+                .map_err(|e| self.contact_error(k, t, e))?;
+            let rf = self.kin[ws.body].frame.rotation;
+            let f = rf * Vector3::from(r.force);
+            let m = rf * Vector3::from(r.moment);
+            self.force[ws.body] += f;
+            self.moment[ws.body] += m;
+            self.wheelsets[k].spin_trial = r.spin_speed;
+            self.wheel_forces[k] = r;
+        }
+        Ok(())
+    }
+
+    fn contact_error(&self, k: usize, t: f64, e: ContactError) -> GroupError {
+        let body = &self.bodies[self.wheelsets[k].body];
+        let name = body.describe(self.front_wagon);
+        let kin = &self.kin[self.wheelsets[k].body];
+        match e {
+            ContactError::FlangeClimb { .. } => {
+                let p = kin.frame.rotation.transpose() * (kin.position - kin.frame.position);
+                GroupError::Derailment {
+                    body: name,
+                    side: if p.y > 0.0 { "left" } else { "right" },
+                    y: p.y,
+                    s: kin.frame.s,
+                    t,
+                }
+            }
+            other => GroupError::Fault {
+                body: name,
+                t,
+                message: other.to_string(),
+            },
+        }
+    }
+
+    /// Stage 4: draft gears, boundary forces, resistances.
+    fn couplers(&mut self) {
+        for c in 0..self.couplers.len() {
+            let cp = self.couplers[c].clone();
+            let (kr, kf) = (&self.kin[cp.rear], &self.kin[cp.front]);
+            let pr = kr.point(&cp.r_rear);
+            let pf = kf.point(&cp.r_front);
+            let d = pf - pr;
+            let len = d.norm();
+            let e = d / len;
+            let rate = e.dot(&(kf.point_velocity(&cp.r_front) - kr.point_velocity(&cp.r_rear)));
+            let x = len - self.neutral_pivot_length;
+            let (f, trial) = self.gear.evaluate(&self.gear_state[c], x, rate);
+            self.gear_trial[c] = trial;
+            self.coupler_forces[c] = f;
+            // Tension pulls the rear wagon forward (toward the front pivot) and the front back.
+            self.apply_point_force(cp.rear, &pr, &(e * f));
+            self.apply_point_force(cp.front, &pf, &(-e * f));
+        }
+        let front = Self::body_index(0, CARBODY);
+        let rear = Self::body_index(WAGONS - 1, CARBODY);
+        let pf = self.kin[front].point(&self.front_pivot);
+        let pr = self.kin[rear].point(&self.rear_pivot);
+        let s_front = self.kin[front].frame.s + self.front_pivot.x;
+        let s_rear = self.kin[rear].frame.s + self.rear_pivot.x;
+        let dir_front = self.boundary_direction(0, s_front, &pf, self.inputs.front_neighbour);
+        let dir_rear = self.boundary_direction(1, s_rear, &pr, self.inputs.rear_neighbour);
+        let (ff, fr) = (self.inputs.front_force, self.inputs.rear_force);
+        self.apply_point_force(front, &pf, &(dir_front * ff));
+        self.apply_point_force(rear, &pr, &(dir_rear * fr));
+        for w in 0..WAGONS {
+            let b = Self::body_index(w, CARBODY);
+            let k = self.kin[b];
+            let v = k.track_velocity().x;
+            let r = self.resistance[w];
+            let dir = opposing(v, self.inv_v_reg);
+            let s = k.frame.s;
+            let h = &mut self.curv_hints[w];
+            let a_front = self
+                .route
+                .abs_curvature_integral_hinted(s + r.half_length, &mut h[0]);
+            let a_rear = self
+                .route
+                .abs_curvature_integral_hinted(s - r.half_length, &mut h[1]);
+            let magnitude = r.running.magnitude(v) + r.curving_per_rad * (a_front - a_rear);
+            // At rail height on a marker that follows the track below the carbody centre.
+            let tangent = k.frame.rotation.column(0).into_owned();
+            let marker = k.frame.position;
+            self.apply_point_force(b, &marker, &(tangent * (dir * magnitude)));
+        }
+    }
+
+    /// Unit direction (global) of a boundary force at the pivot `p` (arc length `s`):
+    /// outward along the track tangent (`sign` 0 = front: forward, 1 = rear: backward), or toward
+    /// the neighbour's pivot at (s_n, y_n).
+    fn boundary_direction(
+        &mut self,
+        which: usize,
+        s: f64,
+        p: &Vector3<f64>,
+        neighbour: (f64, f64),
+    ) -> Vector3<f64> {
+        let sign = if which == 0 { 1.0 } else { -1.0 };
+        match self.force_direction {
+            ForceDirection::Tangential => {
+                let k = self
+                    .route
+                    .kinematics_hinted(s, &mut self.pivot_hints[which]);
+                Vector3::new(k.rotation[0][0], k.rotation[1][0], k.rotation[2][0]) * sign
+            }
+            ForceDirection::CouplerLine => {
+                let k = self
+                    .route
+                    .kinematics_hinted(neighbour.0, &mut self.pivot_hints[which]);
+                let f = frame_from_route(neighbour.0, &k);
+                let target = f.to_global(&Vector3::new(0.0, neighbour.1, self.pivot_height));
+                let d = target - p;
+                let n = d.norm();
+                if n > 1e-9 {
+                    d / n
+                } else {
+                    f.rotation.column(0).into_owned() * sign
+                }
+            }
+        }
+    }
+
+    /// The full force evaluation and the accelerations of every coordinate.
+    pub fn evaluate(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        u: &[f64],
+        a: &mut [f64],
+    ) -> Result<(), GroupError> {
+        self.frames(t, q, u)?;
+        self.suspension();
+        self.contact(t)?;
+        self.couplers();
+        for i in 0..self.bodies.len() {
+            let b = &self.bodies[i];
+            let spin = match b.kind {
+                BodyKind::Wheelset { .. } => {
+                    let k = (b.wagon) * 4
+                        + match b.kind {
+                            BodyKind::Wheelset { axle } => axle,
+                            _ => 0,
+                        };
+                    self.wheelsets[k].spin_trial
+                }
+                _ => 0.0,
+            };
+            let acc = self.kin[i].accelerations(
+                b.joint,
+                &b.inertia,
+                &self.force[i],
+                &self.moment[i],
+                spin,
+            );
+            if acc.iter().any(|x| !x.is_finite()) {
+                return Err(GroupError::Fault {
+                    body: b.describe(self.front_wagon),
+                    t,
+                    message:
+                        "non-finite acceleration (the state has diverged: reduce solver.max_step)"
+                            .into(),
+                });
+            }
+            self.pack(i, &acc, a);
+        }
+        Ok(())
+    }
+
+    /// Resultant force (global) on body `i` of the last evaluation, N.
+    pub fn body_force(&self, i: usize) -> Vector3<f64> {
+        self.force[i]
+    }
+
+    /// Resultant moment (global, about the centre of mass) on body `i`, N m.
+    pub fn body_moment(&self, i: usize) -> Vector3<f64> {
+        self.moment[i]
+    }
+
+    /// Accept the trial hidden states of the last evaluation; with `accelerations`, also its
+    /// wheelset accelerations (for the spin-up torque of the next evaluation).
+    pub fn commit_with(&mut self, accelerations: bool) {
+        self.wedge_state.copy_from_slice(&self.wedge_trial);
+        self.plate_state.copy_from_slice(&self.plate_trial);
+        self.gear_state.copy_from_slice(&self.gear_trial);
+        for k in 0..self.wheelsets.len() {
+            let ws = &mut self.wheelsets[k];
+            ws.spin = ws.spin_trial;
+            if accelerations {
+                ws.accel = ws.accel_trial;
+            }
+        }
+    }
+
+    /// Set the spin-up accelerations of every wheelset (m/s^2), e.g. the common acceleration of
+    /// a quasi-static state.
+    pub fn set_wheelset_acceleration(&mut self, a: f64) {
+        for ws in &mut self.wheelsets {
+            ws.accel = a;
+        }
+    }
+
+    /// Commit the trial states of the last evaluation without friction as the sliders'
+    /// states: with zero friction every slider slips fully, so its trial state is the one that
+    /// is unstressed at the evaluated pose (the initial state after a static solve).
+    pub fn relax_friction(&mut self) {
+        self.wedge_state.copy_from_slice(&self.wedge_trial);
+        self.plate_state.copy_from_slice(&self.plate_trial);
+    }
+}
+
+trait ContactSettingsExt {
+    fn from_table(table: &toml::Table, file: &str) -> Result<ContactSettings, GroupError>;
+}
+
+impl ContactSettingsExt for ContactSettings {
+    /// From the raw `[contact]` table of the wagon data file `file`.
+    fn from_table(table: &toml::Table, file: &str) -> Result<ContactSettings, GroupError> {
+        toml::Value::Table(table.clone())
+            .try_into()
+            .map_err(|e| GroupError::Data(format!("{file}: [contact]: {e}")))
+    }
+}
+
+/// The vehicle type of vehicle `number` (from the tail, 1-based) in the scenario's consist.
+fn vehicle_type(sc: &Scenario, number: usize) -> Option<&fmu_ltd::scenario::VehicleType> {
+    let mut first = 1;
+    for b in &sc.consist.blocks {
+        if number >= first && number < first + b.count {
+            return sc.vehicle.get(&b.vehicle);
+        }
+        first += b.count;
+    }
+    None
+}
+
+impl Dynamics for WagonGroup {
+    type Error = GroupError;
+    fn accelerations(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        u: &[f64],
+        a: &mut [f64],
+    ) -> Result<(), GroupError> {
+        self.evaluate(t, q, u, a)?;
+        for ws in &mut self.wheelsets {
+            ws.accel_trial = a[self.bodies[ws.body].offset + slot::S];
+        }
+        Ok(())
+    }
+    fn commit(&mut self) {
+        self.commit_with(true);
+    }
+}
