@@ -440,6 +440,22 @@ impl Route {
     pub fn end(&self) -> f64 {
         self.end
     }
+    /// The chainages inside the route where a horizontal or vertical piece begins, ascending:
+    /// where the curvature rate, the cant rate or the grade rate may jump, so the track frame's
+    /// angular velocity per unit length (`FrameKinematics::omega`) may jump too. A body
+    /// described relative to the frame must carry its absolute velocity across such a point.
+    pub fn kinks(&self) -> Vec<f64> {
+        let mut k: Vec<f64> = self
+            .h_from
+            .iter()
+            .chain(self.v_from.iter())
+            .copied()
+            .filter(|&s| s > self.start && s < self.end)
+            .collect();
+        k.sort_by(f64::total_cmp);
+        k.dedup();
+        k
+    }
     /// Whether s lies on the route.
     pub fn contains(&self, s: f64) -> bool {
         s >= self.start && s <= self.end

@@ -27,6 +27,10 @@ pub trait Dynamics {
     ) -> Result<(), Self::Error>;
     /// Accept the trial hidden states of the last evaluation.
     fn commit(&mut self);
+    /// After each sub-step's update of `(q, u)`: lets the model adjust the rates where its
+    /// coordinates' definition changes (a body's frame crossing a kink of the track), so that
+    /// absolute velocities stay continuous. Default: nothing.
+    fn after_substep(&mut self, _q: &mut [f64], _u: &mut [f64]) {}
 }
 
 /// Semi-implicit Euler: `u += h a(t, q, u)`, then `q += h u`.
@@ -68,6 +72,7 @@ impl SemiImplicitEuler {
                 *ui += dt * ai;
                 *qi += dt * *ui;
             }
+            model.after_substep(q, u);
         }
         Ok(n)
     }

@@ -20,6 +20,10 @@ pub struct NewtonSettings {
     /// proximal term that keeps directions without stiffness (a body free within a clearance)
     /// where they are instead of making the Jacobian singular; 0 for plain Newton.
     pub regularization: f64,
+    /// Largest change of any unknown in one iteration, in units of its scale (the step is
+    /// shortened to it): keeps a nonlinear contact from being linearised far outside its
+    /// range; `f64::INFINITY` for plain Newton.
+    pub max_change: f64,
 }
 
 /// Outcome of a converged solve.
@@ -106,14 +110,19 @@ pub fn newton<E>(
         if (0..n).any(|i| !dx[(i, 0)].is_finite()) {
             return Err(NewtonError::Singular { iteration: it });
         }
-        let mut lambda = 1.0;
+        let biggest = (0..n).fold(0.0_f64, |m, i| m.max((dx[(i, 0)] / scale[i]).abs()));
+        let mut lambda = if biggest > settings.max_change {
+            settings.max_change / biggest
+        } else {
+            1.0
+        };
         loop {
             for i in 0..n {
                 xt[i] = x[i] + lambda * dx[(i, 0)];
             }
             residual(&xt, &mut rp).map_err(NewtonError::Model)?;
             let rn = norm(&rp);
-            if rn < res || lambda < 1e-3 {
+            if rn < res || lambda < 1e-4 {
                 x.copy_from_slice(&xt);
                 r.copy_from_slice(&rp);
                 res = rn;
@@ -168,6 +177,7 @@ mod tests {
                 max_iterations: 50,
                 fd_relative: 1e-6,
                 regularization: 0.0,
+                max_change: f64::INFINITY,
             },
         )
         .unwrap();
@@ -208,6 +218,7 @@ mod tests {
                 max_iterations: 20,
                 fd_relative: 1e-7,
                 regularization: 0.0,
+                max_change: f64::INFINITY,
             },
         )
         .unwrap_err();

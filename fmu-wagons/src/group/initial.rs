@@ -130,8 +130,7 @@ impl WagonGroup {
             balance = self.longitudinal_balance(&centres, v);
         }
         let (a_c, _) = balance;
-        let (mut q0, u0) = self.nominal_state(&centres, v);
-        self.initial_sag(&mut q0);
+        let (q0, u0) = self.initial_guess(&centres, v);
         let n = self.dofs;
         let g = self.gravity();
         let mut held = vec![false; n];
@@ -168,6 +167,9 @@ impl WagonGroup {
                 max_iterations: solver.static_max_iterations,
                 fd_relative: 1e-8,
                 regularization: 0.0,
+                // 1 mm (or 1 mrad) per iteration at most: the wheel-rail contact's lateral
+                // stiffness changes by orders of magnitude between tread and flange.
+                max_change: 1e-3,
             },
         );
         let report = match result {
@@ -193,6 +195,7 @@ impl WagonGroup {
         // unloaded state, i.e. on their loading envelopes.
         self.relax_friction();
         self.commit_with(false);
+        self.locate_kinks(&q);
         self.friction = true;
         Ok(QuasiStatic {
             q,
@@ -201,6 +204,37 @@ impl WagonGroup {
             iterations: report.iterations,
             residual: report.residual,
         })
+    }
+
+    /// The starting guess of the static solve at the wagon centres `centres` and speed `v`:
+    /// the nominal assembly lowered by the estimated sag and bent onto the curve's chords.
+    pub fn initial_guess(&self, centres: &[f64; WAGONS], v: f64) -> (Vec<f64>, Vec<f64>) {
+        let (mut q, u) = self.nominal_state(centres, v);
+        self.initial_sag(&mut q);
+        self.initial_chords(&mut q);
+        (q, u)
+    }
+
+    /// In a curve a straight body whose supports sit on the centreline lies inside it by the
+    /// versine: place the carbodies (supported at the bogie centres) and the side frames
+    /// (on their axles) so, as a starting guess.
+    fn initial_chords(&self, q: &mut [f64]) {
+        let (bogie, half_wheelbase) = self.support_spans();
+        for b in &self.bodies {
+            let span = match b.kind {
+                BodyKind::Carbody => bogie,
+                BodyKind::SideFrame { .. } => half_wheelbase,
+                _ => continue,
+            };
+            let s = q[b.offset + slot::S];
+            let kappa = self.route().curvature(s);
+            // The versine lies in the horizontal plane; the canted frame sees it partly as
+            // height (its y axis is rolled by the cant angle).
+            let d = 0.5 * kappa * span * span;
+            let phi = self.route().cant_angle(s);
+            q[b.offset + slot::Y] += d * phi.cos();
+            q[b.offset + slot::Z] += d * phi.sin();
+        }
     }
 
     /// Lower every body by an estimate of its static sag (series springs under the weight

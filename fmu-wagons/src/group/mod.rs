@@ -181,6 +181,9 @@ pub struct WagonGroup {
     pivot_height: f64,
     resistance: Vec<WagonResistance>,
     inv_v_reg: f64,
+    /// Where the track frame's Omega jumps, and per body how many of them lie behind it.
+    kinks: Vec<f64>,
+    kink_index: Vec<usize>,
     /// Boundary inputs and how they are applied.
     pub inputs: BoundaryInputs,
     /// Direction of the boundary forces.
@@ -406,7 +409,6 @@ impl WagonGroup {
         Ok(WagonGroup {
             dofs,
             front_wagon: group.front,
-            route,
             gravity,
             spin_inertia: wagon.wheelset.inertia[1],
             rolling_radius: wagon.wheelset.rolling_radius,
@@ -433,6 +435,9 @@ impl WagonGroup {
             pivot_height: g.coupler_pivot_height,
             resistance,
             inv_v_reg: 1.0 / scenario.solver.resistance_regularisation_speed,
+            kinks: route.kinks(),
+            kink_index: vec![0; n_bodies],
+            route,
             inputs: BoundaryInputs {
                 front_force: 0.0,
                 rear_force: 0.0,
@@ -502,6 +507,13 @@ impl WagonGroup {
             self.springs[0].element.stiffness.z,
             self.plates[0].element.vertical_stiffness,
         )
+    }
+
+    /// Half the bogie centre distance and half the wheelbase, m.
+    pub fn support_spans(&self) -> (f64, f64) {
+        let bolster = self.bodies[BOLSTER].nominal.x;
+        let axle = self.bodies[WHEELSET].nominal.x - bolster;
+        (bolster.abs(), axle.abs())
     }
 
     /// Wheelset spin inertia about its axle (kg m^2) and rolling radius (m).
@@ -899,6 +911,87 @@ impl WagonGroup {
         Ok(())
     }
 
+    /// Carry every body's absolute velocity across a kink of the track it passed: where the
+    /// frame's angular velocity per unit length jumps (the start of a cant ramp, a vertical
+    /// curve), the rates relative to the frame jump by the opposite amount. Without this the
+    /// body would receive an angular-velocity impulse (0.04 rad/s of roll at 18.5 m/s into the
+    /// 160 mm ramp), which is an artefact of the relative coordinates, not physics. O(1) per
+    /// body: one comparison unless a kink was crossed.
+    pub fn cross_kinks(&mut self, q: &[f64], u: &mut [f64]) {
+        for i in 0..self.bodies.len() {
+            let o = self.bodies[i].offset;
+            let s = q[o + slot::S];
+            let mut k = self.kink_index[i];
+            // kink_index[i] = number of kinks behind the body.
+            let before = k;
+            while k < self.kinks.len() && s >= self.kinks[k] {
+                k += 1;
+            }
+            while k > 0 && s < self.kinks[k - 1] {
+                k -= 1;
+            }
+            self.kink_index[i] = k;
+            if k == before {
+                continue;
+            }
+            // Net jump of Omega over the kinks crossed (usually one).
+            let (lo, hi) = if k > before { (before, k) } else { (k, before) };
+            let mut d_omega = Vector3::zeros();
+            for j in lo..hi {
+                let at = self.kinks[j];
+                let eps = 1e-7 * at.abs().max(1.0);
+                let a = Vector3::from(self.route.kinematics(at - eps).omega);
+                let b = Vector3::from(self.route.kinematics(at + eps).omega);
+                d_omega += b - a;
+            }
+            if k < before {
+                d_omega = -d_omega;
+            }
+            let q6 = self.unpack(i, q);
+            let mut u6 = self.unpack(i, u);
+            let sd = u6[slot::S];
+            let p = Vector3::new(0.0, q6[slot::Y], q6[slot::Z]);
+            let dv = d_omega.cross(&p) * (-sd);
+            u6[slot::Y] += dv.y;
+            u6[slot::Z] += dv.z;
+            let rb = crate::dynamics::body::relative_rotation(
+                q6[slot::ROLL],
+                q6[slot::PITCH],
+                q6[slot::YAW],
+            );
+            let dw = rb.transpose() * d_omega * (-sd);
+            let (sr, cr) = q6[slot::ROLL].sin_cos();
+            let (sp, cp) = q6[slot::PITCH].sin_cos();
+            match self.bodies[i].joint {
+                Joint::Free => {
+                    // omega_rel = E rates, E = [e_x, (0, cr, -sr), (-sp, sr cp, cr cp)].
+                    let e = Matrix3::new(1.0, 0.0, -sp, 0.0, cr, sr * cp, 0.0, -sr, cr * cp);
+                    if let Some(inv) = e.try_inverse() {
+                        let dr = inv * dw;
+                        u6[slot::ROLL] += dr.x;
+                        u6[slot::PITCH] += dr.y;
+                        u6[slot::YAW] += dr.z;
+                    }
+                }
+                Joint::Wheelset => {
+                    // Roll and yaw only; the axle component is the spin's.
+                    u6[slot::ROLL] += dw.x;
+                    u6[slot::YAW] += dw.z / cr;
+                }
+            }
+            self.pack(i, &u6, u);
+        }
+    }
+
+    /// Set every body's count of kinks behind it from its coordinates (after a state is set
+    /// from outside: an initial state, a restored FMU state).
+    pub fn locate_kinks(&mut self, q: &[f64]) {
+        for i in 0..self.bodies.len() {
+            let s = q[self.bodies[i].offset + slot::S];
+            self.kink_index[i] = self.kinks.partition_point(|&k| k <= s);
+        }
+    }
+
     /// Resultant force (global) on body `i` of the last evaluation, N.
     pub fn body_force(&self, i: usize) -> Vector3<f64> {
         self.force[i]
@@ -983,5 +1076,8 @@ impl Dynamics for WagonGroup {
     }
     fn commit(&mut self) {
         self.commit_with(true);
+    }
+    fn after_substep(&mut self, q: &mut [f64], u: &mut [f64]) {
+        self.cross_kinks(q, u);
     }
 }
