@@ -8,7 +8,7 @@ use std::ptr::{null, null_mut};
 
 use model_description::export::ffi::{self, sys};
 use model_description::export::{
-    model_description, Context, Logger, Model, ModelInfo, ModelResult,
+    model_description, Context, Logger, Model, ModelError, ModelInfo, ModelResult,
 };
 use model_description::variables::Var;
 use model_description::{DefaultExperiment, Initial, VariableTable, VariableTableError};
@@ -26,6 +26,10 @@ const L_APPROX: u32 = 5;
 const SPARSE: u32 = u32::MAX - 1;
 /// An input value that makes `do_step` fail (the instance enters the error state).
 const FAIL: f64 = -999.0;
+/// An input value that makes `do_step(t, h)` end the simulation at t + h/4.
+const END: f64 = -777.0;
+/// An input value that makes `do_step(t, h)` claim an end at t + 2h, outside its step (a bug).
+const END_OUTSIDE: f64 = -555.0;
 
 /// A model with one variable of each settability class and an optional huge value reference.
 struct Probe<const WITH_SPARSE: bool> {
@@ -82,9 +86,16 @@ impl<const WITH_SPARSE: bool> Model for Probe<WITH_SPARSE> {
     fn exit_initialization(&mut self, _log: &Logger) -> ModelResult<()> {
         Ok(())
     }
-    fn do_step(&mut self, _t: f64, _h: f64, _log: &Logger) -> ModelResult<()> {
+    fn do_step(&mut self, t: f64, h: f64, _log: &Logger) -> ModelResult<()> {
         if self.values[U as usize] == FAIL {
             return Err("u = FAIL".into());
+        }
+        if self.values[U as usize] == END {
+            self.values[Y as usize] = END;
+            return Err(ModelError::ended(t + h / 4.0, "u = END"));
+        }
+        if self.values[U as usize] == END_OUTSIDE {
+            return Err(ModelError::ended(t + 2.0 * h, "u = END_OUTSIDE"));
         }
         self.values[Y as usize] = self.values[U as usize];
         Ok(())
@@ -204,10 +215,14 @@ impl<M: Model> Inst<M> {
                 ffi::get_status::<M>(self.c, sys::fmi2StatusKind_fmi2DoStepStatus, &mut s),
                 self.real_status(),
                 ffi::get_boolean_status::<M>(self.c, sys::fmi2StatusKind_fmi2Terminated, &mut b),
-                ffi::no_status::<M>(self.c, "fmi2GetIntegerStatus", (&mut i as *mut i32).cast()),
                 ffi::no_status::<M>(
                     self.c,
-                    "fmi2GetStringStatus",
+                    ffi::Func::GetIntegerStatus,
+                    (&mut i as *mut i32).cast(),
+                ),
+                ffi::no_status::<M>(
+                    self.c,
+                    ffi::Func::GetStringStatus,
                     (&mut p as *mut *const c_char).cast(),
                 ),
             ]
@@ -345,4 +360,142 @@ fn a_corrupt_phase_code_in_a_serialized_state_is_refused() {
     assert_eq!(deserialize(&i, &bad), ERROR);
     bad[at..at + 4].copy_from_slice(&(-254i32).to_le_bytes());
     assert_eq!(deserialize(&i, &bad), ERROR);
+}
+
+impl<M: Model> Inst<M> {
+    fn terminated(&self) -> Result<bool, sys::fmi2Status> {
+        let mut b: sys::fmi2Boolean = -1;
+        match unsafe {
+            ffi::get_boolean_status::<M>(self.c, sys::fmi2StatusKind_fmi2Terminated, &mut b)
+        } {
+            OK => Ok(b != 0),
+            s => Err(s),
+        }
+    }
+
+    fn last_successful_time(&self) -> Result<f64, sys::fmi2Status> {
+        let mut t = f64::NAN;
+        match unsafe {
+            ffi::get_real_status::<M>(self.c, sys::fmi2StatusKind_fmi2LastSuccessfulTime, &mut t)
+        } {
+            OK => Ok(t),
+            s => Err(s),
+        }
+    }
+}
+
+/// FMI 2.0, 4.2.3: a slave that cannot go on returns fmi2Discard from fmi2DoStep, is then in
+/// stepFailed, reports fmi2Terminated = true and the time it reached as fmi2LastSuccessfulTime;
+/// afterwards only fmi2Terminate, fmi2Reset, fmi2FreeInstance, the getters and the status
+/// functions are accepted (table of 4.2.4).
+#[test]
+fn a_model_that_ends_the_simulation_gives_discard_terminated_and_its_time() {
+    let i = Inst::<Dense>::new().unwrap();
+    i.enter();
+    i.exit();
+    assert_eq!(unsafe { ffi::do_step::<Dense>(i.c, 0.0, 0.5, 1) }, OK);
+    assert_eq!(
+        i.terminated(),
+        Ok(false),
+        "an ordinary step does not end it"
+    );
+    assert_eq!(i.set(U, END), OK);
+    assert_eq!(unsafe { ffi::do_step::<Dense>(i.c, 0.5, 0.5, 1) }, DISCARD);
+    assert_eq!(i.terminated(), Ok(true));
+    // t + h/4 = 0.625 exactly in binary: compared exactly.
+    assert_eq!(i.last_successful_time(), Ok(0.625));
+    let mut step_status: sys::fmi2Status = OK;
+    assert_eq!(
+        unsafe {
+            ffi::get_status::<Dense>(i.c, sys::fmi2StatusKind_fmi2DoStepStatus, &mut step_status)
+        },
+        OK
+    );
+    assert_eq!(
+        step_status, DISCARD,
+        "fmi2DoStepStatus reports the discarded step"
+    );
+    assert_eq!(
+        i.get(Y),
+        Ok(END),
+        "outputs stay readable (the state at the end)"
+    );
+    // Refused now: another step, setting an input.
+    assert_eq!(unsafe { ffi::do_step::<Dense>(i.c, 0.625, 0.5, 1) }, ERROR);
+    assert_eq!(i.set(U, 1.0), ERROR);
+    assert_eq!(
+        i.terminated(),
+        Ok(true),
+        "the refused calls changed nothing"
+    );
+    // fmi2Terminate is accepted and leads to terminated.
+    assert_eq!(unsafe { ffi::terminate::<Dense>(i.c) }, OK);
+    assert_eq!(unsafe { ffi::do_step::<Dense>(i.c, 0.625, 0.5, 1) }, ERROR);
+    // fmi2Reset starts again.
+    assert_eq!(unsafe { ffi::reset::<Dense>(i.c) }, OK);
+    i.enter();
+    i.exit();
+    assert_eq!(i.terminated(), Ok(false));
+    assert_eq!(unsafe { ffi::do_step::<Dense>(i.c, 0.0, 0.5, 1) }, OK);
+}
+
+/// A model that claims an end outside its step has a bug: fmi2Error and the Error state, not
+/// a silently wrong last successful time.
+#[test]
+fn an_end_outside_the_step_is_an_error() {
+    let i = Inst::<Dense>::new().unwrap();
+    i.enter();
+    i.exit();
+    assert_eq!(i.set(U, END_OUTSIDE), OK);
+    assert_eq!(unsafe { ffi::do_step::<Dense>(i.c, 0.0, 0.5, 1) }, ERROR);
+    assert_eq!(
+        i.terminated(),
+        Err(ERROR),
+        "status functions are refused in Error"
+    );
+    assert_eq!(unsafe { ffi::terminate::<Dense>(i.c) }, ERROR);
+    assert_eq!(unsafe { ffi::reset::<Dense>(i.c) }, OK);
+}
+
+/// fmi2SetupExperiment with stopTimeDefined: a doStep past the stop time is refused with
+/// fmi2Error (as the Reference FMUs do), changes nothing, and a step that lands on it is fine.
+#[test]
+fn a_step_past_a_defined_stop_time_is_refused() {
+    let i = Inst::<Dense>::new().unwrap();
+    assert_eq!(
+        unsafe { ffi::setup_experiment::<Dense>(i.c, 0, 0.0, 0.0, 1, 1.0) },
+        OK
+    );
+    assert_eq!(unsafe { ffi::enter_initialization_mode::<Dense>(i.c) }, OK);
+    i.exit();
+    assert_eq!(unsafe { ffi::do_step::<Dense>(i.c, 0.0, 0.75, 1) }, OK);
+    assert_eq!(unsafe { ffi::do_step::<Dense>(i.c, 0.75, 0.5, 1) }, ERROR);
+    assert_eq!(
+        i.last_successful_time(),
+        Ok(0.75),
+        "the refused step changed nothing"
+    );
+    // Ten steps of 0.1 from 0.75 would not land exactly: 0.25 does (binary exact), onto the stop.
+    assert_eq!(unsafe { ffi::do_step::<Dense>(i.c, 0.75, 0.25, 1) }, OK);
+    assert_eq!(i.last_successful_time(), Ok(1.0));
+}
+
+/// The phase table: every function appears once and is refused where FMI 2.0 forbids it; a few
+/// entries read against the standard's table (4.2.4).
+#[test]
+fn the_phase_table_matches_the_standard_on_its_key_entries() {
+    use ffi::Func;
+    let names: std::collections::BTreeSet<_> = Func::ALL.iter().map(|f| f.name()).collect();
+    assert_eq!(names.len(), Func::ALL.len(), "no function listed twice");
+    // 34 functions less fmi2GetTypesPlatform, fmi2GetVersion, fmi2Instantiate, fmi2FreeInstance.
+    assert_eq!(Func::ALL.len(), 30);
+    let i = Inst::<Dense>::new().unwrap();
+    i.enter();
+    // fmi2Terminate is not allowed in Initialization Mode (only stepComplete and stepFailed).
+    assert_eq!(unsafe { ffi::terminate::<Dense>(i.c) }, ERROR);
+    i.exit();
+    assert_eq!(unsafe { ffi::terminate::<Dense>(i.c) }, OK);
+    assert_eq!(unsafe { ffi::terminate::<Dense>(i.c) }, ERROR, "not twice");
+    assert_eq!(i.set(U, 1.0), ERROR, "no setter after fmi2Terminate");
+    assert_eq!(i.get(U), Ok(0.0), "getters are allowed in terminated");
 }

@@ -252,6 +252,54 @@ def test_model_error_is_reported(fmu_test_dir, log_capture):
     r.fmu.freeInstance()
 
 
+def test_a_model_that_ends_itself_stops_fmpy_at_its_time(fmu_test_dir):
+    # end_at = 0.255 lies inside the step 0.25 -> 0.26: fmpy sees fmi2Discard, asks
+    # fmi2Terminated (true) and fmi2LastSuccessfulTime, records that last row and stops.
+    res = simulate_fmu(str(stepper(fmu_test_dir)), stop_time=1.0, output_interval=0.01,
+                       start_values={"k": 2.0, "x0": 3.0, "end_at": 0.255})
+    assert res["time"][-1] == pytest.approx(0.255, abs=1e-12)
+    assert res["time"][-2] == pytest.approx(0.25, abs=1e-12)
+    # The outputs are the state at the end (exact solution, rounding only).
+    assert res["x"][-1] == pytest.approx(3.0 * math.exp(-2.0 * 0.255), rel=1e-12)
+
+
+def test_after_the_end_only_terminate_reset_free_status_and_getters(fmu_test_dir, log_capture):
+    from fmpy.fmi2 import fmi2LastSuccessfulTime, fmi2Terminated
+    DISCARD = 2
+    r = Run(stepper(fmu_test_dir), callbacks=log_capture.callbacks, start={"end_at": 0.035}).init()
+    r.steps(3, 0.01)
+    with pytest.raises(FMICallException) as e:
+        r.fmu.doStep(r.t, 0.01)
+    assert e.value.status == DISCARD
+    assert "the simulation ended at t = 0.035 s: end_at = 0.035 reached" in log_capture.text()
+    assert r.fmu.getBooleanStatus(fmi2Terminated) is True
+    assert r.fmu.getRealStatus(fmi2LastSuccessfulTime) == pytest.approx(0.035, abs=1e-15)
+    assert r.fmu.getReal([r.vr["time"]]) == [pytest.approx(0.035, abs=1e-15)]
+    for refused in (lambda: r.fmu.doStep(0.035, 0.01), lambda: r.fmu.setReal([r.vr["u"]], [1.0])):
+        with pytest.raises(FMICallException) as e:
+            refused()
+        assert e.value.status == ERROR
+    assert "not allowed in state StepFailed" in log_capture.text()
+    r.fmu.terminate()
+    r.fmu.reset()
+    r.init()
+    assert r.fmu.getBooleanStatus(fmi2Terminated) is False
+    r.fmu.freeInstance()
+
+
+def test_a_step_past_the_stop_time_is_refused(fmu_test_dir, log_capture):
+    r = Run(stepper(fmu_test_dir), callbacks=log_capture.callbacks)
+    r.fmu.setupExperiment(startTime=0.0, stopTime=0.02)
+    r.fmu.enterInitializationMode()
+    r.fmu.exitInitializationMode()
+    r.steps(2, 0.01)
+    with pytest.raises(FMICallException) as e:
+        r.fmu.doStep(r.t, 0.01)
+    assert e.value.status == ERROR
+    assert "goes past the stop time 0.02 s" in log_capture.text()
+    r.free()
+
+
 def test_percent_in_a_log_message_reaches_the_host_intact(fmu_test_dir, log_capture):
     r = Run(stepper(fmu_test_dir), callbacks=log_capture.callbacks, logging_on=True)
     message = "100% sure: %s %d %n %%"

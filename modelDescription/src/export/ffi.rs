@@ -12,6 +12,7 @@ use std::path::PathBuf;
 
 pub use fmi_sys::fmi2 as sys;
 
+pub use super::instance::Func;
 use super::instance::{Instance, Phase, SavedState};
 use super::logger::{to_cstring, LogCategory};
 use super::{Context, Logger, Model};
@@ -30,25 +31,6 @@ const DISCARD: fmi2Status = sys::fmi2Status_fmi2Discard;
 const ERROR: fmi2Status = sys::fmi2Status_fmi2Error;
 
 use Phase::*;
-const ANY: &[Phase] = &[
-    Instantiated,
-    InitializationMode,
-    StepComplete,
-    StepFailed,
-    Terminated,
-    Error,
-];
-const GETTABLE: &[Phase] = &[
-    InitializationMode,
-    StepComplete,
-    StepFailed,
-    Terminated,
-    Error,
-];
-const SETTABLE: &[Phase] = &[Instantiated, InitializationMode, StepComplete];
-/// fmi2GetStatus and fmi2Get{Real,Integer,Boolean,String}Status (FMI 2.0, table of 4.2.4):
-/// stepComplete, stepInProgress, stepFailed and terminated; not Initialization Mode, not Error.
-const STATUS: &[Phase] = &[StepComplete, StepFailed, Terminated];
 
 fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
     if let Some(s) = p.downcast_ref::<&str>() {
@@ -60,15 +42,15 @@ fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
-/// Run `f` on the instance behind `c` if the state machine allows `func` in its current phase.
+/// Run `f` on the instance behind `c` if the state machine allows `func` in its current phase
+/// (the one table, [`Func::allowed_in`]).
 ///
 /// `f` returns `Err(message)` for a refused call (bad argument: nothing changed) and the layer
 /// logs it; a model error should be turned into `Err` by `f` after setting `inst.phase = Error`
 /// where FMI requires it.
 unsafe fn call<M: Model>(
     c: fmi2Component,
-    func: &str,
-    allowed: &[Phase],
+    func: Func,
     f: impl FnOnce(&mut Instance<M>) -> Result<fmi2Status, String>,
 ) -> fmi2Status {
     if c.is_null() {
@@ -77,16 +59,17 @@ unsafe fn call<M: Model>(
     // SAFETY: a non-null component is one this layer returned from fmi2Instantiate (FMI
     // requires the importer to pass it back unchanged and not after fmi2FreeInstance).
     let inst = unsafe { &mut *(c as *mut Instance<M>) };
-    if !allowed.contains(&inst.phase) {
+    let func_name = func.name();
+    if !func.allowed_in(inst.phase) {
         inst.log.error(&format!(
-            "{func}: not allowed in state {}",
+            "{func_name}: not allowed in state {}",
             inst.phase.describe()
         ));
         return ERROR;
     }
     inst.log.begin_call();
     if inst.log.is_enabled(LogCategory::All) {
-        inst.log.info(func);
+        inst.log.info(func_name);
     }
     match catch_unwind(AssertUnwindSafe(|| f(&mut *inst))) {
         Ok(Ok(status)) => {
@@ -97,13 +80,15 @@ unsafe fn call<M: Model>(
             }
         }
         Ok(Err(message)) => {
-            inst.log.error(&format!("{func}: {message}"));
+            inst.log.error(&format!("{func_name}: {message}"));
             ERROR
         }
         Err(p) => {
             inst.phase = Error;
-            inst.log
-                .error(&format!("{func}: the model panicked: {}", panic_text(&*p)));
+            inst.log.error(&format!(
+                "{func_name}: the model panicked: {}",
+                panic_text(&*p)
+            ));
             ERROR
         }
     }
@@ -289,7 +274,7 @@ pub unsafe fn set_debug_logging<M: Model>(
     categories: *const fmi2String,
 ) -> fmi2Status {
     unsafe {
-        call::<M>(c, "fmi2SetDebugLogging", ANY, |inst| {
+        call::<M>(c, Func::SetDebugLogging, |inst| {
             let cats = slice(categories, n, "categories")?;
             let mut chosen = Vec::with_capacity(n);
             for &p in cats {
@@ -324,7 +309,7 @@ pub unsafe fn setup_experiment<M: Model>(
     stop_time: fmi2Real,
 ) -> fmi2Status {
     unsafe {
-        call::<M>(c, "fmi2SetupExperiment", &[Instantiated], |inst| {
+        call::<M>(c, Func::SetupExperiment, |inst| {
             if !start_time.is_finite() {
                 return Err(format!("startTime {start_time} is not finite"));
             }
@@ -338,6 +323,7 @@ pub unsafe fn setup_experiment<M: Model>(
                 .setup_experiment(start_time, stop)
                 .map_err(|e| e.message)?;
             inst.time = start_time;
+            inst.stop_time = stop;
             Ok(OK)
         })
     }
@@ -349,18 +335,15 @@ pub unsafe fn setup_experiment<M: Model>(
 /// FMI calling convention.
 pub unsafe fn enter_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
     unsafe {
-        call::<M>(
-            c,
-            "fmi2EnterInitializationMode",
-            &[Instantiated],
-            |inst| match inst.model.enter_initialization(&inst.log) {
+        call::<M>(c, Func::EnterInitializationMode, |inst| {
+            match inst.model.enter_initialization(&inst.log) {
                 Ok(()) => {
                     inst.phase = InitializationMode;
                     Ok(OK)
                 }
                 Err(e) => Err(failed(inst, e)),
-            },
-        )
+            }
+        })
     }
 }
 
@@ -370,18 +353,15 @@ pub unsafe fn enter_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Statu
 /// FMI calling convention.
 pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
     unsafe {
-        call::<M>(
-            c,
-            "fmi2ExitInitializationMode",
-            &[InitializationMode],
-            |inst| match inst.model.exit_initialization(&inst.log) {
+        call::<M>(c, Func::ExitInitializationMode, |inst| {
+            match inst.model.exit_initialization(&inst.log) {
                 Ok(()) => {
                     inst.phase = StepComplete;
                     Ok(OK)
                 }
                 Err(e) => Err(failed(inst, e)),
-            },
-        )
+            }
+        })
     }
 }
 
@@ -391,18 +371,15 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status
 /// FMI calling convention.
 pub unsafe fn terminate<M: Model>(c: fmi2Component) -> fmi2Status {
     unsafe {
-        call::<M>(
-            c,
-            "fmi2Terminate",
-            &[StepComplete, StepFailed],
-            |inst| match inst.model.terminate(&inst.log) {
+        call::<M>(c, Func::Terminate, |inst| {
+            match inst.model.terminate(&inst.log) {
                 Ok(()) => {
                     inst.phase = Terminated;
                     Ok(OK)
                 }
                 Err(e) => Err(failed(inst, e)),
-            },
-        )
+            }
+        })
     }
 }
 
@@ -412,12 +389,13 @@ pub unsafe fn terminate<M: Model>(c: fmi2Component) -> fmi2Status {
 /// FMI calling convention.
 pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
     unsafe {
-        call::<M>(c, "fmi2Reset", ANY, |inst| {
+        call::<M>(c, Func::Reset, |inst| {
             match M::instantiate(&inst.ctx, &inst.log) {
                 Ok(model) => {
                     inst.model = model;
                     inst.phase = Instantiated;
                     inst.time = 0.0;
+                    inst.stop_time = None;
                     inst.strings.clear();
                     Ok(OK)
                 }
@@ -430,7 +408,7 @@ pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
 // --- getters and setters ---------------------------------------------------------------------
 
 macro_rules! getter {
-    ($(#[$doc:meta])* $fn:ident, $fmi:literal, $t:ty, $base:expr, $get:ident, $conv:expr) => {
+    ($(#[$doc:meta])* $fn:ident, $fmi:expr, $t:ty, $base:expr, $get:ident, $conv:expr) => {
         $(#[$doc])*
         /// # Safety
         /// FMI calling convention.
@@ -441,7 +419,7 @@ macro_rules! getter {
             value: *mut $t,
         ) -> fmi2Status {
             unsafe {
-                call::<M>(c, $fmi, GETTABLE, |inst| {
+                call::<M>(c, $fmi, |inst| {
                     let vrs = slice(vr, n, "vr")?;
                     let out = slice_mut(value, n, "value")?;
                     for (o, &r) in out.iter_mut().zip(vrs) {
@@ -458,15 +436,15 @@ macro_rules! getter {
 
 getter!(
     /// `fmi2GetReal`.
-    get_real, "fmi2GetReal", fmi2Real, BaseType::Real, get_real, |v: f64| v
+    get_real, Func::GetReal, fmi2Real, BaseType::Real, get_real, |v: f64| v
 );
 getter!(
     /// `fmi2GetInteger` (Integer and Enumeration variables).
-    get_integer, "fmi2GetInteger", fmi2Integer, BaseType::Integer, get_integer, |v: i32| v
+    get_integer, Func::GetInteger, fmi2Integer, BaseType::Integer, get_integer, |v: i32| v
 );
 getter!(
     /// `fmi2GetBoolean`.
-    get_boolean, "fmi2GetBoolean", fmi2Boolean, BaseType::Boolean, get_boolean,
+    get_boolean, Func::GetBoolean, fmi2Boolean, BaseType::Boolean, get_boolean,
     |v: bool| v as fmi2Boolean
 );
 
@@ -481,7 +459,7 @@ pub unsafe fn get_string<M: Model>(
     value: *mut fmi2String,
 ) -> fmi2Status {
     unsafe {
-        call::<M>(c, "fmi2GetString", GETTABLE, |inst| {
+        call::<M>(c, Func::GetString, |inst| {
             let vrs = slice(vr, n, "vr")?;
             let out = slice_mut(value, n, "value")?;
             inst.strings.clear();
@@ -509,7 +487,7 @@ pub unsafe fn set_real<M: Model>(
     value: *const fmi2Real,
 ) -> fmi2Status {
     unsafe {
-        call::<M>(c, "fmi2SetReal", SETTABLE, |inst| {
+        call::<M>(c, Func::SetReal, |inst| {
             let vrs = slice(vr, n, "vr")?;
             let vals = slice(value, n, "value")?;
             for (&r, &v) in vrs.iter().zip(vals) {
@@ -538,7 +516,7 @@ pub unsafe fn set_integer<M: Model>(
     value: *const fmi2Integer,
 ) -> fmi2Status {
     unsafe {
-        call::<M>(c, "fmi2SetInteger", SETTABLE, |inst| {
+        call::<M>(c, Func::SetInteger, |inst| {
             let vrs = slice(vr, n, "vr")?;
             let vals = slice(value, n, "value")?;
             for (&r, &v) in vrs.iter().zip(vals) {
@@ -580,7 +558,7 @@ pub unsafe fn set_boolean<M: Model>(
     value: *const fmi2Boolean,
 ) -> fmi2Status {
     unsafe {
-        call::<M>(c, "fmi2SetBoolean", SETTABLE, |inst| {
+        call::<M>(c, Func::SetBoolean, |inst| {
             let vrs = slice(vr, n, "vr")?;
             let vals = slice(value, n, "value")?;
             for (&r, &v) in vrs.iter().zip(vals) {
@@ -603,7 +581,7 @@ pub unsafe fn set_string<M: Model>(
     value: *const fmi2String,
 ) -> fmi2Status {
     unsafe {
-        call::<M>(c, "fmi2SetString", SETTABLE, |inst| {
+        call::<M>(c, Func::SetString, |inst| {
             let vrs = slice(vr, n, "vr")?;
             let vals = slice(value, n, "value")?;
             for (&r, &p) in vrs.iter().zip(vals) {
@@ -626,7 +604,7 @@ const STATE_MAGIC: &[u8; 8] = b"RCSFMU1\0";
 /// FMI calling convention; `*state` is NULL or a state of this instance's model.
 pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
     unsafe {
-        call::<M>(c, "fmi2GetFMUstate", ANY, |inst| {
+        call::<M>(c, Func::GetFmuState, |inst| {
             if state.is_null() {
                 return Err("FMUstate is NULL".into());
             }
@@ -651,7 +629,7 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
 /// FMI calling convention; `state` is a state of this instance's model.
 pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
     unsafe {
-        call::<M>(c, "fmi2SetFMUstate", ANY, |inst| {
+        call::<M>(c, Func::SetFmuState, |inst| {
             if state.is_null() {
                 return Err("FMUstate is NULL".into());
             }
@@ -670,7 +648,7 @@ pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> 
 /// FMI calling convention.
 pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
     unsafe {
-        call::<M>(c, "fmi2FreeFMUstate", ANY, |_| {
+        call::<M>(c, Func::FreeFmuState, |_| {
             if state.is_null() || (*state).is_null() {
                 return Ok(OK);
             }
@@ -704,7 +682,7 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
     size: *mut usize,
 ) -> fmi2Status {
     unsafe {
-        call::<M>(c, "fmi2SerializedFMUstateSize", ANY, |inst| {
+        call::<M>(c, Func::SerializedFmuStateSize, |inst| {
             if state.is_null() || size.is_null() {
                 return Err("FMUstate or size is NULL".into());
             }
@@ -725,7 +703,7 @@ pub unsafe fn serialize_fmu_state<M: Model>(
     size: usize,
 ) -> fmi2Status {
     unsafe {
-        call::<M>(c, "fmi2SerializeFMUstate", ANY, |inst| {
+        call::<M>(c, Func::SerializeFmuState, |inst| {
             if state.is_null() {
                 return Err("FMUstate is NULL".into());
             }
@@ -754,7 +732,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
     unsafe {
-        call::<M>(c, "fmi2DeSerializeFMUstate", ANY, |inst| {
+        call::<M>(c, Func::DeSerializeFmuState, |inst| {
             if state.is_null() {
                 return Err("FMUstate is NULL".into());
             }
@@ -796,9 +774,9 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
 ///
 /// # Safety
 /// FMI calling convention.
-pub unsafe fn unsupported<M: Model>(c: fmi2Component, func: &str) -> fmi2Status {
+pub unsafe fn unsupported<M: Model>(c: fmi2Component, func: Func) -> fmi2Status {
     unsafe {
-        call::<M>(c, func, ANY, |_| {
+        call::<M>(c, func, |_| {
             Err(format!(
                 "not supported by {} (see the capability flags in modelDescription.xml)",
                 M::info().model_identifier
@@ -820,7 +798,7 @@ pub unsafe fn do_step<M: Model>(
     _no_set_fmu_state_prior: fmi2Boolean,
 ) -> fmi2Status {
     unsafe {
-        call::<M>(c, "fmi2DoStep", &[StepComplete], |inst| {
+        call::<M>(c, Func::DoStep, |inst| {
             if h.is_nan() || h <= 0.0 || !h.is_finite() {
                 return Err(format!(
                     "communicationStepSize {h} must be positive and finite"
@@ -833,12 +811,41 @@ pub unsafe fn do_step<M: Model>(
                     inst.time
                 ));
             }
+            // Past a defined stop time the model may be undefined (its data may end there):
+            // refused as the Reference FMUs refuse it; the instance stays in stepComplete.
+            if let Some(stop) = inst.stop_time {
+                if t + h > stop + 1e-9 * stop.abs().max(1.0) {
+                    return Err(format!(
+                        "the step from t = {t} s to t = {} s goes past the stop time {stop} s of fmi2SetupExperiment",
+                        t + h
+                    ));
+                }
+            }
             match inst.model.do_step(t, h, &inst.log) {
                 Ok(()) => {
                     inst.time = t + h;
                     Ok(OK)
                 }
-                Err(e) => Err(failed(inst, e)),
+                Err(e) => match e.ended_at() {
+                    Some(end) if end >= t && end <= t + h => {
+                        inst.phase = StepFailed;
+                        inst.time = end;
+                        inst.log.discard(&format!(
+                            "fmi2DoStep: the simulation ended at t = {end} s: {}",
+                            e.message
+                        ));
+                        Ok(DISCARD)
+                    }
+                    Some(end) => {
+                        inst.phase = Error;
+                        Err(format!(
+                            "the model ended the simulation at t = {end} s, outside the step [{t}, {}] s ({})",
+                            t + h,
+                            e.message
+                        ))
+                    }
+                    None => Err(failed(inst, e)),
+                },
             }
         })
     }
@@ -854,14 +861,18 @@ pub unsafe fn get_status<M: Model>(
     value: *mut fmi2Status,
 ) -> fmi2Status {
     unsafe {
-        call::<M>(c, "fmi2GetStatus", STATUS, |inst| {
+        call::<M>(c, Func::GetStatus, |inst| {
             if value.is_null() {
                 return Err("value is NULL".into());
             }
             if kind == sys::fmi2StatusKind_fmi2DoStepStatus {
-                // No asynchronous doStep: the last one has completed (an Error state cannot
-                // reach here, STATUS excludes it).
-                *value = OK;
+                // No asynchronous doStep: the last one has completed, or was discarded when the
+                // model ended the simulation.
+                *value = if inst.phase == StepFailed {
+                    DISCARD
+                } else {
+                    OK
+                };
                 Ok(OK)
             } else {
                 inst.log
@@ -872,7 +883,8 @@ pub unsafe fn get_status<M: Model>(
     }
 }
 
-/// `fmi2GetRealStatus`: `fmi2LastSuccessfulTime` is the FMU's time.
+/// `fmi2GetRealStatus`: `fmi2LastSuccessfulTime` is the FMU's time (the time the model ended
+/// the simulation at, after `fmi2Discard`).
 ///
 /// # Safety
 /// FMI calling convention.
@@ -882,7 +894,7 @@ pub unsafe fn get_real_status<M: Model>(
     value: *mut fmi2Real,
 ) -> fmi2Status {
     unsafe {
-        call::<M>(c, "fmi2GetRealStatus", STATUS, |inst| {
+        call::<M>(c, Func::GetRealStatus, |inst| {
             if value.is_null() {
                 return Err("value is NULL".into());
             }
@@ -898,7 +910,8 @@ pub unsafe fn get_real_status<M: Model>(
     }
 }
 
-/// `fmi2GetBooleanStatus`: `fmi2Terminated` is false (the model never asks to stop).
+/// `fmi2GetBooleanStatus`: `fmi2Terminated` is true once the model ended the simulation (the
+/// stepFailed state after `fmi2Discard`, see [`super::ModelError::ended`]).
 ///
 /// # Safety
 /// FMI calling convention.
@@ -908,12 +921,12 @@ pub unsafe fn get_boolean_status<M: Model>(
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
     unsafe {
-        call::<M>(c, "fmi2GetBooleanStatus", STATUS, |inst| {
+        call::<M>(c, Func::GetBooleanStatus, |inst| {
             if value.is_null() {
                 return Err("value is NULL".into());
             }
             if kind == sys::fmi2StatusKind_fmi2Terminated {
-                *value = 0;
+                *value = fmi2Boolean::from(inst.phase == StepFailed);
                 Ok(OK)
             } else {
                 inst.log
@@ -928,14 +941,16 @@ pub unsafe fn get_boolean_status<M: Model>(
 ///
 /// # Safety
 /// FMI calling convention.
-pub unsafe fn no_status<M: Model>(c: fmi2Component, func: &str, value: *mut c_void) -> fmi2Status {
+pub unsafe fn no_status<M: Model>(c: fmi2Component, func: Func, value: *mut c_void) -> fmi2Status {
     unsafe {
-        call::<M>(c, func, STATUS, |inst| {
+        call::<M>(c, func, |inst| {
             if value.is_null() {
                 return Err("value is NULL".into());
             }
-            inst.log
-                .warning(&format!("{func}: no status of this kind is available"));
+            inst.log.warning(&format!(
+                "{}: no status of this kind is available",
+                func.name()
+            ));
             Ok(DISCARD)
         })
     }

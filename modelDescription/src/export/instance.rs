@@ -9,7 +9,8 @@ use crate::description::{BaseType, Causality, Initial, ScalarVariable, Variabili
 use crate::variables::VariableTable;
 
 /// The states of FMI 2.0 Co-Simulation (section 4.2.4). `StepInProgress`/`StepCanceled` do not
-/// occur: `fmi2DoStep` never returns `fmi2Pending`.
+/// occur: `fmi2DoStep` never returns `fmi2Pending`. `StepFailed` is reached only when the model
+/// ended the simulation ([`super::ModelError::ended`]): `fmi2DoStep` returned `fmi2Discard`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Phase {
     Instantiated,
@@ -21,12 +22,23 @@ pub enum Phase {
 }
 
 impl Phase {
+    pub(crate) const ALL: [Phase; 6] = [
+        Phase::Instantiated,
+        Phase::InitializationMode,
+        Phase::StepComplete,
+        Phase::StepFailed,
+        Phase::Terminated,
+        Phase::Error,
+    ];
+
     pub(crate) fn describe(self) -> &'static str {
         match self {
             Phase::Instantiated => "Instantiated (before fmi2EnterInitializationMode)",
             Phase::InitializationMode => "Initialization Mode",
             Phase::StepComplete => "Step Mode (after fmi2ExitInitializationMode)",
-            Phase::StepFailed => "StepFailed",
+            Phase::StepFailed => {
+                "StepFailed (the model ended the simulation: only fmi2Terminate, fmi2Reset, fmi2FreeInstance, getters, status and FMU-state functions)"
+            }
             Phase::Terminated => "Terminated",
             Phase::Error => "Error (only fmi2Reset, fmi2FreeInstance, getters and fmi2SetFMUstate)",
         }
@@ -36,18 +48,93 @@ impl Phase {
         self as u8
     }
 
+    const fn bit(self) -> u8 {
+        1 << self as u8
+    }
+
     pub(crate) fn from_code(c: u8) -> Option<Self> {
-        use Phase::*;
-        [
-            Instantiated,
-            InitializationMode,
-            StepComplete,
-            StepFailed,
-            Terminated,
-            Error,
-        ]
-        .into_iter()
-        .find(|p| p.code() == c)
+        Phase::ALL.into_iter().find(|p| p.code() == c)
+    }
+}
+
+// One bit per phase, for the table below.
+const I: u8 = Phase::Instantiated.bit();
+const N: u8 = Phase::InitializationMode.bit();
+const C: u8 = Phase::StepComplete.bit();
+const F: u8 = Phase::StepFailed.bit();
+const T: u8 = Phase::Terminated.bit();
+const E: u8 = Phase::Error.bit();
+
+macro_rules! fmi_functions {
+    ($($func:ident = $name:literal : $mask:expr;)*) => {
+        /// The FMI 2.0 functions that act on an instance.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        pub enum Func {
+            $($func,)*
+        }
+
+        impl Func {
+            pub const ALL: &'static [Func] = &[$(Func::$func,)*];
+
+            /// The C name, e.g. `"fmi2DoStep"`.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $(Func::$func => $name,)*
+                }
+            }
+
+            fn mask(self) -> u8 {
+                match self {
+                    $(Func::$func => $mask,)*
+                }
+            }
+        }
+    };
+}
+
+// The phases in which each function may be called: FMI 2.0, the state machine of 4.2.4 and its
+// table, as the Reference FMUs' MASK_* block states it (Co-Simulation phases only). Checked once,
+// in `ffi::call`, for every function; a call outside its phases returns fmi2Error with a log line
+// and changes nothing. fmi2GetTypesPlatform, fmi2GetVersion (no instance), fmi2Instantiate (no
+// instance yet) and fmi2FreeInstance (always accepted) are not checked here.
+fmi_functions! {
+    SetDebugLogging = "fmi2SetDebugLogging": I | N | C | F | T | E;
+    SetupExperiment = "fmi2SetupExperiment": I;
+    EnterInitializationMode = "fmi2EnterInitializationMode": I;
+    ExitInitializationMode = "fmi2ExitInitializationMode": N;
+    Terminate = "fmi2Terminate": C | F;
+    Reset = "fmi2Reset": I | N | C | F | T | E;
+    GetReal = "fmi2GetReal": N | C | F | T | E;
+    GetInteger = "fmi2GetInteger": N | C | F | T | E;
+    GetBoolean = "fmi2GetBoolean": N | C | F | T | E;
+    GetString = "fmi2GetString": N | C | F | T | E;
+    SetReal = "fmi2SetReal": I | N | C;
+    SetInteger = "fmi2SetInteger": I | N | C;
+    SetBoolean = "fmi2SetBoolean": I | N | C;
+    SetString = "fmi2SetString": I | N | C;
+    GetFmuState = "fmi2GetFMUstate": I | N | C | F | T | E;
+    SetFmuState = "fmi2SetFMUstate": I | N | C | F | T | E;
+    FreeFmuState = "fmi2FreeFMUstate": I | N | C | F | T | E;
+    SerializedFmuStateSize = "fmi2SerializedFMUstateSize": I | N | C | F | T | E;
+    SerializeFmuState = "fmi2SerializeFMUstate": I | N | C | F | T | E;
+    DeSerializeFmuState = "fmi2DeSerializeFMUstate": I | N | C | F | T | E;
+    GetDirectionalDerivative = "fmi2GetDirectionalDerivative": N | C | F | T | E;
+    SetRealInputDerivatives = "fmi2SetRealInputDerivatives": I | N | C;
+    GetRealOutputDerivatives = "fmi2GetRealOutputDerivatives": C | F | T | E;
+    DoStep = "fmi2DoStep": C;
+    // StepInProgress only, which never occurs here (no asynchronous steps).
+    CancelStep = "fmi2CancelStep": 0;
+    GetStatus = "fmi2GetStatus": C | F | T;
+    GetRealStatus = "fmi2GetRealStatus": C | F | T;
+    GetIntegerStatus = "fmi2GetIntegerStatus": C | F | T;
+    GetBooleanStatus = "fmi2GetBooleanStatus": C | F | T;
+    GetStringStatus = "fmi2GetStringStatus": C | F | T;
+}
+
+impl Func {
+    /// Whether FMI 2.0 allows this function in `phase`.
+    pub fn allowed_in(self, phase: Phase) -> bool {
+        self.mask() & phase.bit() != 0
     }
 }
 
@@ -160,6 +247,8 @@ pub(crate) struct Instance<M: Model> {
     pub log: Logger,
     pub phase: Phase,
     pub time: f64,
+    /// The stop time of `fmi2SetupExperiment` if defined, s: no `doStep` may go past it.
+    pub stop_time: Option<f64>,
     pub guid: String,
     /// Strings returned by the last `fmi2GetString`, alive until the next call.
     pub strings: Vec<CString>,
@@ -176,6 +265,7 @@ impl<M: Model> Instance<M> {
             log,
             phase: Phase::Instantiated,
             time: 0.0,
+            stop_time: None,
             guid,
             strings: Vec::new(),
         }

@@ -136,6 +136,17 @@ impl Logger {
         self.log(sys::fmi2Status_fmi2Error, LogCategory::StatusError, message);
     }
 
+    /// Why a step was discarded (the model ended the simulation): status `fmi2Discard` under
+    /// `logStatusWarning`, sent whatever the categories, like an error, since the importer
+    /// needs the reason to tell its user why the run stopped.
+    pub(crate) fn discard(&self, message: &str) {
+        self.emit(
+            sys::fmi2Status_fmi2Discard,
+            LogCategory::StatusWarning,
+            message,
+        );
+    }
+
     pub(crate) fn is_enabled(&self, c: LogCategory) -> bool {
         self.enabled.get()[c as usize]
     }
@@ -156,9 +167,12 @@ impl Logger {
     }
 
     fn log(&self, status: sys::fmi2Status, category: LogCategory, message: &str) {
-        if !self.is_enabled(category) {
-            return;
+        if self.is_enabled(category) {
+            self.emit(status, category, message);
         }
+    }
+
+    fn emit(&self, status: sys::fmi2Status, category: LogCategory, message: &str) {
         match &self.sink {
             Sink::Host {
                 callback: Some(cb),

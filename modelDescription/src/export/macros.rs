@@ -211,7 +211,7 @@ macro_rules! export_fmu {
                 _dk: *const fmi2Real,
                 _du: *mut fmi2Real,
             ) -> fmi2Status {
-                unsafe { f::unsupported::<M>(c, "fmi2GetDirectionalDerivative") }
+                unsafe { f::unsupported::<M>(c, f::Func::GetDirectionalDerivative) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
@@ -221,7 +221,7 @@ macro_rules! export_fmu {
                 _order: *const fmi2Integer,
                 _v: *const fmi2Real,
             ) -> fmi2Status {
-                unsafe { f::unsupported::<M>(c, "fmi2SetRealInputDerivatives") }
+                unsafe { f::unsupported::<M>(c, f::Func::SetRealInputDerivatives) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
@@ -231,7 +231,7 @@ macro_rules! export_fmu {
                 _order: *const fmi2Integer,
                 _v: *mut fmi2Real,
             ) -> fmi2Status {
-                unsafe { f::unsupported::<M>(c, "fmi2GetRealOutputDerivatives") }
+                unsafe { f::unsupported::<M>(c, f::Func::GetRealOutputDerivatives) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2DoStep(
@@ -244,7 +244,7 @@ macro_rules! export_fmu {
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
-                unsafe { f::unsupported::<M>(c, "fmi2CancelStep") }
+                unsafe { f::unsupported::<M>(c, f::Func::CancelStep) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetStatus(
@@ -268,7 +268,7 @@ macro_rules! export_fmu {
                 _k: fmi2StatusKind,
                 v: *mut fmi2Integer,
             ) -> fmi2Status {
-                unsafe { f::no_status::<M>(c, "fmi2GetIntegerStatus", v.cast()) }
+                unsafe { f::no_status::<M>(c, f::Func::GetIntegerStatus, v.cast()) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetBooleanStatus(
@@ -284,7 +284,7 @@ macro_rules! export_fmu {
                 _k: fmi2StatusKind,
                 v: *mut fmi2String,
             ) -> fmi2Status {
-                unsafe { f::no_status::<M>(c, "fmi2GetStringStatus", v.cast()) }
+                unsafe { f::no_status::<M>(c, f::Func::GetStringStatus, v.cast()) }
             }
         }
     };

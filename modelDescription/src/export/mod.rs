@@ -35,32 +35,59 @@ pub struct ModelInfo {
     pub default_experiment: DefaultExperiment,
 }
 
-/// An error a model reports; the layer logs it under `logStatusError` and returns `fmi2Error`.
+/// What a model reports instead of completing a step (or another call).
+///
+/// Two kinds, told apart by [`ModelError::ended_at`]:
+/// * a failure ([`ModelError::new`], `From<String>`, `From<&str>`): the layer logs it under
+///   `logStatusError`, returns `fmi2Error` and the instance enters the Error state;
+/// * the end of the simulation ([`ModelError::ended`], `do_step` only): the model reached a state
+///   past which it cannot go on, by its physics rather than by a fault (a derailment, a wagon
+///   off the track). FMI 2.0 (4.2.3) provides exactly this: `fmi2DoStep` returns `fmi2Discard`,
+///   the instance is in stepFailed, `fmi2GetBooleanStatus(fmi2Terminated)` is true and
+///   `fmi2GetRealStatus(fmi2LastSuccessfulTime)` gives the time; only `fmi2Terminate`,
+///   `fmi2Reset`, `fmi2FreeInstance`, the getters, the status functions and the FMU-state
+///   functions are accepted afterwards. The reason is logged under `logStatusWarning`.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{message}")]
 pub struct ModelError {
     pub message: String,
+    /// `Some(t)`: the simulation ended at time `t`, s (see [`ModelError::ended`]).
+    ended_at: Option<f64>,
 }
 
 impl ModelError {
+    /// A failure: `fmi2Error`, the instance enters the Error state.
     pub fn new(message: impl Into<String>) -> Self {
         ModelError {
             message: message.into(),
+            ended_at: None,
         }
+    }
+
+    /// From `do_step(t, h)`: the simulation ends at `time` (s, in `[t, t + h]`; the model's
+    /// outputs are its state at `time`) because of `reason`, which names what happened.
+    pub fn ended(time: f64, reason: impl Into<String>) -> Self {
+        ModelError {
+            message: reason.into(),
+            ended_at: Some(time),
+        }
+    }
+
+    /// `Some(t)` if this is the end of the simulation at `t` (s) rather than a failure.
+    pub fn ended_at(&self) -> Option<f64> {
+        self.ended_at
     }
 }
 
 impl From<String> for ModelError {
     fn from(message: String) -> Self {
-        ModelError { message }
+        ModelError::new(message)
     }
 }
 
 impl From<&str> for ModelError {
     fn from(message: &str) -> Self {
-        ModelError {
-            message: message.to_string(),
-        }
+        ModelError::new(message)
     }
 }
 
@@ -94,7 +121,8 @@ pub trait Model: Sized + Send + 'static {
     /// they do not depend on parameters.
     fn instantiate(ctx: &Context, log: &Logger) -> ModelResult<Self>;
 
-    /// `fmi2SetupExperiment`; the default accepts any start time.
+    /// `fmi2SetupExperiment`; the default accepts any start time. A defined stop time is also
+    /// enforced by the layer: a `doStep` past it is refused with `fmi2Error`.
     fn setup_experiment(&mut self, _start_time: f64, _stop_time: Option<f64>) -> ModelResult<()> {
         Ok(())
     }
@@ -106,7 +134,9 @@ pub trait Model: Sized + Send + 'static {
     /// `fmi2ExitInitializationMode`.
     fn exit_initialization(&mut self, log: &Logger) -> ModelResult<()>;
 
-    /// `fmi2DoStep`: advance from `t` exactly to `t + h`.
+    /// `fmi2DoStep`: advance from `t` exactly to `t + h`. To end the simulation inside this
+    /// step (a derailment at t_d), return `Err(ModelError::ended(t_d, "why"))` with the outputs
+    /// left at t_d; the layer answers `fmi2Discard` and reports t_d as the last successful time.
     fn do_step(&mut self, t: f64, h: f64, log: &Logger) -> ModelResult<()>;
 
     /// `fmi2Terminate`.

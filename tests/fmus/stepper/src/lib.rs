@@ -2,7 +2,9 @@
 //!
 //! `x` obeys dx/dt = -k x + u with u held over the step, integrated exactly:
 //! x(t+h) = u/k + (x - u/k) exp(-k h). `y = u` is a direct feedthrough (for the master's
-//! Gauss-Seidel vs Jacobi lag test). `fail_at` / `panic_at` make a step fail or panic on purpose.
+//! Gauss-Seidel vs Jacobi lag test). `fail_at` / `panic_at` make a step fail or panic on purpose;
+//! `end_at` makes the model end the simulation at that time (inside the step that reaches it, as
+//! a wagon group ends at a derailment): `fmi2Discard`, terminated, last successful time `end_at`.
 #![allow(non_snake_case)]
 
 use model_description::export::{Context, Logger, Model, ModelError, ModelInfo, ModelResult};
@@ -24,6 +26,7 @@ const ENABLED: u32 = 11;
 const LOG_MESSAGE: u32 = 12;
 const TIME: u32 = 13;
 const X_POSITIVE: u32 = 14;
+const END_AT: u32 = 15;
 
 const MODE_DECAY: i32 = 1;
 const MODE_HOLD: i32 = 2;
@@ -42,6 +45,7 @@ pub struct Stepper {
     x0: f64,
     fail_at: f64,
     panic_at: f64,
+    end_at: f64,
     mode: i32,
     label: String,
     log_message: String,
@@ -153,6 +157,14 @@ impl Model for Stepper {
                 .fixed()
                 .start(""),
         )?;
+        t.add(
+            Var::real(END_AT, "end_at")
+                .parameter()
+                .fixed()
+                .start(-1.0)
+                .unit("s")
+                .description("the model ends the simulation here (negative: never)"),
+        )?;
         t.add(Var::real(TIME, "time").output().no_dependencies().unit("s"))?;
         t.add(
             Var::boolean(X_POSITIVE, "x_positive")
@@ -169,6 +181,7 @@ impl Model for Stepper {
             x0: 1.0,
             fail_at: -1.0,
             panic_at: -1.0,
+            end_at: -1.0,
             mode: MODE_DECAY,
             label: "stepper".into(),
             log_message: String::new(),
@@ -214,14 +227,23 @@ impl Model for Stepper {
                 self.fail_at
             )));
         }
+        // Ending inside this step: advance only to end_at, so the outputs are the state there.
+        let ends = self.end_at >= 0.0 && end >= self.end_at;
+        let reached = if ends { self.end_at.max(t) } else { end };
         if self.mode == MODE_DECAY && self.s.enabled {
             let xe = self.s.u / self.k;
-            self.s.x = xe + (self.s.x - xe) * (-self.k * h).exp();
+            self.s.x = xe + (self.s.x - xe) * (-self.k * (reached - t)).exp();
         }
-        self.s.time = end;
+        self.s.time = reached;
         self.s.steps += 1;
         if !self.log_message.is_empty() {
             log.event(&self.log_message);
+        }
+        if ends {
+            return Err(ModelError::ended(
+                reached,
+                format!("end_at = {} reached", self.end_at),
+            ));
         }
         Ok(())
     }
@@ -234,6 +256,7 @@ impl Model for Stepper {
             X => self.s.x,
             FAIL_AT => self.fail_at,
             PANIC_AT => self.panic_at,
+            END_AT => self.end_at,
             TIME => self.s.time,
             _ => {
                 return Err(ModelError::new(format!(
@@ -253,6 +276,7 @@ impl Model for Stepper {
             U => self.s.u = v,
             FAIL_AT => self.fail_at = v,
             PANIC_AT => self.panic_at = v,
+            END_AT => self.end_at = v,
             _ => return Err(ModelError::new(format!("Real {vr} cannot be set"))),
         }
         Ok(())
