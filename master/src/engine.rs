@@ -515,7 +515,14 @@ impl Engine {
                 starts,
             } = spec;
             let mut inst = fmu.instantiate(&name, debug_logging)?;
-            inst.setup_experiment(None, start, Some(stop))?;
+            // The tolerance as fmpy passes it (DefaultExperiment.tolerance when declared), and the
+            // stop time, which the step plan never passes (see step_plan).
+            let tolerance = fmu
+                .description
+                .default_experiment
+                .as_ref()
+                .and_then(|d| d.tolerance);
+            inst.setup_experiment(tolerance, start, Some(stop))?;
             for (vn, value) in &starts {
                 let v = lookup(&fmu, &name, vn)?;
                 check_settable(v, &format!("component {name} ({})", fmu.file_name))
@@ -714,17 +721,22 @@ impl Engine {
         Ok(())
     }
 
-    /// Runs every step, writes the CSV, terminates the FMUs; returns the summary.
+    /// Runs every step, writes the CSV, terminates the FMUs; returns the summary. An FMU that
+    /// ends the simulation (`fmi2Discard` with `fmi2Terminated`) ends the run there: a warning,
+    /// the row at its last successful time, the summary up to it.
     pub fn run(mut self) -> Result<Summary> {
         let result = self.run_steps();
         let sink = self.sink.take().expect("open sink");
         let written = sink.finish();
-        let (wall, cpu) = result?;
+        let (wall, cpu, end) = result?;
         written?;
         for c in &mut self.comps {
             c.inst.terminate()?;
         }
-        let simulated = self.steps as f64 * self.step;
+        let (steps, simulated) = match end {
+            Some((done, t_end)) => (done, t_end - self.start),
+            None => (self.steps, self.steps as f64 * self.step),
+        };
         let mut peaks: BTreeMap<String, BTreeMap<String, f64>> = BTreeMap::new();
         for c in &self.comps {
             for (key, &p) in c.yq_key.iter().zip(&c.yq_peak) {
@@ -748,14 +760,17 @@ impl Engine {
             } else {
                 None
             },
-            steps: self.steps,
+            steps,
             bodies: self.bodies,
             dofs: self.dofs,
             peak_yq: if peaks.is_empty() { None } else { Some(peaks) },
         })
     }
 
-    fn run_steps(&mut self) -> Result<(f64, f64)> {
+    /// Wall and CPU time of the steps, and `Some((steps completed, end time))` if an FMU
+    /// ended the simulation early.
+    #[allow(clippy::type_complexity)]
+    fn run_steps(&mut self) -> Result<(f64, f64, Option<(u64, f64)>)> {
         let show = self.progress && std::io::stderr().is_terminal();
         // Steps done, published every 64 steps for the progress thread (a relaxed store: the
         // loop itself never formats or allocates for the bar).
@@ -774,14 +789,28 @@ impl Engine {
             // Rounded to the clock's nanoseconds (the difference of two large sums carries noise).
             let cpu = ((crate::cputime::process_cpu_seconds() - cpu0) * 1e9).round() / 1e9;
             drop(stop_tx);
-            result.map(|()| (wall, cpu))
+            result.map(|end| (wall, cpu, end))
         })
     }
 
-    fn steps_loop(&mut self, done: &AtomicU64) -> Result<()> {
+    fn steps_loop(&mut self, done: &AtomicU64) -> Result<Option<(u64, f64)>> {
         let mut since_output = 0u64;
         for k in 0..self.steps {
-            self.step(k)?;
+            if let Err(e) = self.step(k) {
+                return match e.ended_at {
+                    Some(t_end) => {
+                        log::warn!(
+                            "FMU \"{}\" ({}) ended the simulation at t = {} s (fmi2DoStep returned fmi2Discard with fmi2Terminated; see its log above); the run ends there after {k} full step(s)",
+                            e.instance,
+                            e.fmu,
+                            num(t_end)
+                        );
+                        self.record(t_end)?;
+                        Ok(Some((k, t_end)))
+                    }
+                    None => Err(e.into()),
+                };
+            }
             since_output += 1;
             if since_output == self.output_every {
                 since_output = 0;
@@ -792,7 +821,7 @@ impl Engine {
                 done.store(k + 1, Ordering::Relaxed);
             }
         }
-        Ok(())
+        Ok(None)
     }
 }
 
@@ -950,10 +979,15 @@ fn table_feed(md: &ModelDescription, t: &InputTable, fmu: &str) -> Result<TableF
         let v = md
             .variable(&col.name)
             .ok_or_else(|| anyhow!("{at}: {fmu} has no variable of that name"))?;
-        if v.causality != Causality::Input && v.variability != Variability::Tunable {
+        // FMI 2.0 (4.2.4) lets an importer set only inputs and tunable parameters between
+        // steps: anything else would fail at the first step, so it is refused here, up front.
+        let tunable_parameter =
+            v.causality == Causality::Parameter && v.variability == Variability::Tunable;
+        if v.causality != Causality::Input && !tunable_parameter {
             bail!(
-                "{at}: {fmu} declares it with causality {}, not input",
-                v.causality.as_str()
+                "{at}: {fmu} declares it with causality {} and variability {}; an input table may feed inputs and tunable parameters only",
+                v.causality.as_str(),
+                v.variability.as_str()
             );
         }
         let discrete =

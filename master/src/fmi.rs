@@ -5,7 +5,9 @@
 //! logged and the run goes on, `fmi2Discard`, `fmi2Error`, `fmi2Fatal` and `fmi2Pending` (this
 //! master never runs asynchronously) stop the run with a [`CallError`] naming the FMU, the call,
 //! the variable(s) and the simulation time. After `fmi2Error` only `fmi2FreeInstance` is called;
-//! after `fmi2Fatal` nothing is called any more.
+//! after `fmi2Fatal` nothing is called any more. `fmi2Discard` from `fmi2DoStep` with
+//! `fmi2Terminated` true is the FMU ending the simulation ([`CallFailure::ended_at`]);
+//! `fmi2Terminate` is never called in Initialization Mode (FMI 2.0 forbids it there).
 
 use std::ffi::{c_void, CStr, CString};
 use std::fmt;
@@ -235,6 +237,9 @@ pub struct CallFailure {
     /// `None`: `fmi2Instantiate` returned NULL.
     pub status: Option<Status>,
     pub detail: String,
+    /// `Some(t)`: not a failure but `fmi2DoStep` returning `fmi2Discard` with
+    /// `fmi2Terminated` true: the FMU ended the simulation at its last successful time t, s.
+    pub ended_at: Option<f64>,
 }
 
 impl fmt::Display for CallFailure {
@@ -268,6 +273,9 @@ enum Phase {
     Instantiated,
     Initialization,
     StepMode,
+    /// After fmi2Discard from fmi2DoStep with fmi2Terminated true: the FMU ended the
+    /// simulation (stepFailed); fmi2Terminate is allowed.
+    Ended,
     Terminated,
     /// After fmi2Error / fmi2Discard: only fmi2FreeInstance.
     Failed,
@@ -290,19 +298,90 @@ pub enum VarKind {
     String,
 }
 
-extern "C" {
-    fn calloc(nobj: usize, size: usize) -> *mut c_void;
-    fn free(obj: *mut c_void);
-}
-
 unsafe extern "C" fn allocate_memory(nobj: usize, size: usize) -> *mut c_void {
     // SAFETY: C calloc, as FMI 2.0 requires of allocateMemory (zeroed memory).
-    unsafe { calloc(nobj, size) }
+    unsafe { libc::calloc(nobj, size) }
 }
 
 unsafe extern "C" fn free_memory(obj: *mut c_void) {
     // SAFETY: `obj` came from allocate_memory (or is NULL, which free accepts).
-    unsafe { free(obj) }
+    unsafe { libc::free(obj) }
+}
+
+extern "C" {
+    /// `src/fmu_logger.c`: the variadic fmi2CallbackLogger; formats, then calls
+    /// [`railcosim_fmu_log_text`].
+    fn railcosim_fmu_logger(
+        env: sys::fmi2ComponentEnvironment,
+        instance_name: sys::fmi2String,
+        status: sys::fmi2Status,
+        category: sys::fmi2String,
+        format: sys::fmi2String,
+        ...
+    );
+}
+
+/// Text an FMU passed, for the log: NULL as `(null)`, invalid UTF-8 decoded lossily.
+///
+/// # Safety
+/// `p` is NULL or a NUL-terminated string.
+unsafe fn fmu_text<'a>(p: *const std::os::raw::c_char) -> std::borrow::Cow<'a, str> {
+    if p.is_null() {
+        "(null)".into()
+    } else {
+        // SAFETY: see above.
+        unsafe { CStr::from_ptr(p) }.to_string_lossy()
+    }
+}
+
+/// One FMU log line, formatted by the C shim. Never panics (it is called from C): any status
+/// value is accepted, NULL pointers and non-UTF-8 text are shown as such. The record goes to the
+/// `log` crate with the instance name as target and module path "logger" (see main.rs).
+#[no_mangle]
+extern "C" fn railcosim_fmu_log_text(
+    _env: sys::fmi2ComponentEnvironment,
+    instance_name: sys::fmi2String,
+    status: std::os::raw::c_int,
+    category: sys::fmi2String,
+    message: sys::fmi2String,
+) {
+    let _ = std::panic::catch_unwind(|| {
+        // SAFETY: the FMU passes NULL or NUL-terminated strings; the shim passes its own buffer.
+        let (name, category, message) = unsafe {
+            (
+                fmu_text(instance_name),
+                fmu_text(category),
+                fmu_text(message),
+            )
+        };
+        let (level, label) = fmu_log_level(status);
+        let label = match label {
+            Some(l) => format!("{l}, "),
+            None => String::new(),
+        };
+        log::logger().log(
+            &log::Record::builder()
+                .args(format_args!("{message} ({label}{category})"))
+                .level(level)
+                .module_path(Some("logger"))
+                .target(&name)
+                .build(),
+        );
+    });
+}
+
+/// The log level of an FMU message by its status, and a label where the level alone does not
+/// say the status (FMI 2.0 defines 0..=5; anything else is a broken FMU, still shown).
+fn fmu_log_level(status: std::os::raw::c_int) -> (log::Level, Option<String>) {
+    match status {
+        0 => (log::Level::Info, None),
+        1 => (log::Level::Warn, None),
+        2 => (log::Level::Warn, Some("fmi2Discard".into())),
+        3 => (log::Level::Error, None),
+        4 => (log::Level::Error, Some("fmi2Fatal".into())),
+        5 => (log::Level::Info, Some("fmi2Pending".into())),
+        other => (log::Level::Warn, Some(format!("invalid status {other}"))),
+    }
 }
 
 /// One instantiated FMU (Co-Simulation).
@@ -352,6 +431,7 @@ impl Instance {
                 time: 0.0,
                 status: None,
                 detail,
+                ended_at: None,
             }
             .into()
         };
@@ -359,7 +439,7 @@ impl Instance {
         let guid = to_c(args.guid, "the GUID").map_err(&fail)?;
         let uri = to_c(args.resource_uri, "the resource URI").map_err(&fail)?;
         let callbacks = Box::new(sys::fmi2CallbackFunctions {
-            logger: Some(fmi_sys::fmi2::logger::callback_logger_handler),
+            logger: Some(railcosim_fmu_logger),
             allocateMemory: Some(allocate_memory),
             freeMemory: Some(free_memory),
             stepFinished: None,
@@ -462,6 +542,7 @@ impl Instance {
             time: self.time,
             status: Some(status),
             detail: detail.to_string(),
+            ended_at: None,
         }
         .into())
     }
@@ -475,7 +556,8 @@ impl Instance {
         self.check("fmi2SetDebugLogging", s, None)
     }
 
-    /// `fmi2SetupExperiment` without tolerance; `start`, `stop` in s.
+    /// `fmi2SetupExperiment`; `tolerance` relative (the modelDescription's
+    /// `DefaultExperiment.tolerance`, as fmpy passes it), `start`, `stop` in s.
     pub fn setup_experiment(
         &mut self,
         tolerance: Option<f64>,
@@ -532,9 +614,31 @@ impl Instance {
         // Name both ends of the step: the FMU's own message usually gives the end time.
         // (h itself is t_{k+1} - t_k, e.g. 0.09999999999999998 s: not shown.)
         let step = format!("the step to t = {} s", t + h);
+        if Status::from_raw(s) == Status::Discard {
+            // FMI 2.0, 4.2.3: the FMU may have ended the simulation; ask it.
+            if let Some(end) = self.ended_at() {
+                self.phase = Phase::Ended;
+                self.time = end;
+                return Err(CallFailure {
+                    instance: self.instance.clone(),
+                    fmu: self.fmu.clone(),
+                    call: "fmi2DoStep",
+                    variables: vec![],
+                    time: end,
+                    status: Some(Status::Discard),
+                    detail: format!(
+                        "{step}: the FMU ended the simulation at t = {end} s (fmi2Terminated)"
+                    ),
+                    ended_at: Some(end),
+                }
+                .into());
+            }
+        }
         let detail = match Status::from_raw(s) {
             Status::Pending => format!("{step}; this master does not run FMUs asynchronously"),
-            Status::Discard => format!("{step}, which the FMU could not complete"),
+            Status::Discard => {
+                format!("{step}, which the FMU could not complete and did not end the simulation")
+            }
             _ => step,
         };
         let r = self.not_ok("fmi2DoStep", s, None, &detail);
@@ -544,9 +648,45 @@ impl Instance {
         r
     }
 
-    /// `fmi2Terminate` (only from Initialization or Step Mode; a no-op otherwise).
+    /// After `fmi2Discard`: `Some(fmi2LastSuccessfulTime)` if `fmi2Terminated` is true.
+    fn ended_at(&mut self) -> Option<f64> {
+        let mut terminated: sys::fmi2Boolean = 0;
+        // SAFETY: valid component, one output value each.
+        let s = unsafe {
+            (self.api.fmi2GetBooleanStatus)(
+                self.component,
+                sys::fmi2StatusKind_fmi2Terminated,
+                &mut terminated,
+            )
+        };
+        if s != sys::fmi2Status_fmi2OK || terminated == 0 {
+            return None;
+        }
+        let mut time = f64::NAN;
+        // SAFETY: as above.
+        let s = unsafe {
+            (self.api.fmi2GetRealStatus)(
+                self.component,
+                sys::fmi2StatusKind_fmi2LastSuccessfulTime,
+                &mut time,
+            )
+        };
+        if s == sys::fmi2Status_fmi2OK && time.is_finite() {
+            Some(time)
+        } else {
+            log::warn!(
+                "FMU \"{}\" ({}): ended the simulation but fmi2GetRealStatus(fmi2LastSuccessfulTime) gave no time; taking t = {} s",
+                self.instance, self.fmu, self.time
+            );
+            Some(self.time)
+        }
+    }
+
+    /// `fmi2Terminate` from Step Mode or after the FMU ended the simulation; a no-op otherwise.
+    /// Never from Initialization Mode: FMI 2.0 does not allow it there (the Reference FMUs
+    /// refuse it, and that second error would hide the first); such an instance is freed directly.
     pub fn terminate(&mut self) -> Result<(), CallError> {
-        if !matches!(self.phase, Phase::Initialization | Phase::StepMode) {
+        if !matches!(self.phase, Phase::StepMode | Phase::Ended) {
             return Ok(());
         }
         // SAFETY: valid component.
@@ -659,6 +799,7 @@ impl Instance {
                     time: self.time,
                     status: None,
                     detail: "the value contains a NUL character and was not passed".into(),
+                    ended_at: None,
                 }
                 .into())
             }
@@ -672,7 +813,7 @@ impl Instance {
 
 impl Drop for Instance {
     fn drop(&mut self) {
-        if matches!(self.phase, Phase::Initialization | Phase::StepMode) {
+        if matches!(self.phase, Phase::StepMode | Phase::Ended) {
             if let Err(e) = self.terminate() {
                 log::warn!("{e}");
             }
@@ -708,6 +849,7 @@ mod tests {
             time: 0.25,
             status: Some(Status::Error),
             detail: String::new(),
+            ended_at: None,
         }
         .into();
         assert_eq!(e.to_string(), "FMU \"A\" (Stepper.fmu): fmi2SetReal of variable \"u\" returned fmi2Error at t = 0.25 s");

@@ -20,7 +20,7 @@ fn info_lists_capabilities_and_variables() {
         k.contains("parameter") && k.contains("fixed") && k.contains("1/s") && k.contains("Real"),
         "{k}"
     );
-    assert!(out.contains("variables (16)"));
+    assert!(out.contains("variables (20)"));
 }
 
 #[test]
@@ -476,5 +476,181 @@ fn initialization_loop_without_agreement_warns_and_runs() {
         (z[0] - 2.0).abs() < 0.1 && z[0] != 2.0,
         "near the fixed point, not on it: {}",
         z[0]
+    );
+}
+
+// --- the FMI paths third-party FMUs take (issue 11) -------------------------------------------
+
+#[test]
+fn an_fmu_that_ends_the_simulation_ends_the_run_at_its_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = build_cstepper(dir.path(), Variant::Good);
+    let csv = dir.path().join("out.csv");
+    let summary = dir.path().join("summary.json");
+    let (ok, _, err) = railcosim(&[
+        "simulate",
+        p(&fmu),
+        "--stop",
+        "1",
+        "--step",
+        "0.1",
+        "--start",
+        "end_at=0.35",
+        "--out",
+        p(&csv),
+        "--summary",
+        p(&summary),
+    ]);
+    assert!(ok, "a model's end is not a failure: {err}");
+    assert!(
+        err.contains("ended the simulation at t = 0.35 s") && err.contains("after 3 full step(s)"),
+        "{err}"
+    );
+    assert!(
+        err.contains("end_at = 0.35 reached"),
+        "the FMU's reason is shown: {err}"
+    );
+    let (_, rows) = read_csv(&csv);
+    let times: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+    assert_eq!(
+        times.len(),
+        5,
+        "0, 0.1, 0.2, 0.3 and the end row: {times:?}"
+    );
+    assert_eq!(times[4], 0.35);
+    // x' = -x from x = 1, advanced exactly to end_at: only round-off differs.
+    assert!(
+        (rows[4][1] - (-0.35f64).exp()).abs() < 1e-13,
+        "{}",
+        rows[4][1]
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    assert_eq!(s["steps"], 3);
+    assert!(
+        (s["simulated_s"].as_f64().unwrap() - 0.35).abs() < 1e-12,
+        "{s}"
+    );
+}
+
+#[test]
+fn a_discard_without_terminated_is_an_error_naming_the_fmu_and_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = build_cstepper(dir.path(), Variant::Good);
+    let (ok, _, err) = railcosim(&[
+        "simulate",
+        p(&fmu),
+        "--stop",
+        "1",
+        "--step",
+        "0.1",
+        "--start",
+        "discard_at=0.25",
+        "--out",
+        p(&dir.path().join("out.csv")),
+    ]);
+    assert!(!ok);
+    assert!(
+        err.contains("(CStepper.fmu): fmi2DoStep returned fmi2Discard at t = 0.2 s")
+            && err.contains("the step to t = 0.3")
+            && err.contains("did not end the simulation"),
+        "{err}"
+    );
+}
+
+/// FMI 2.0 forbids fmi2Terminate in Initialization Mode: when B fails to enter it, A (already
+/// in Initialization Mode) is freed without fmi2Terminate, and only B's error is reported.
+#[test]
+fn terminate_is_never_called_in_initialization_mode() {
+    let dir = tempfile::tempdir().unwrap();
+    build_cstepper(dir.path(), Variant::Good);
+    let ssd = dir.path().join("chain.ssd");
+    std::fs::write(&ssd, chain_ssd("CStepper.fmu", 1.0, 3.0)).unwrap();
+    let (ok, _, err) = railcosim(&[
+        "run",
+        p(&ssd),
+        "--stop",
+        "0.2",
+        "--step",
+        "0.1",
+        "--start",
+        "B.fail_at=0",
+        "--out",
+        p(&dir.path().join("out")),
+    ]);
+    assert!(!ok);
+    assert!(
+        err.contains("failing in fmi2EnterInitializationMode")
+            && err.contains("fmi2EnterInitializationMode returned fmi2Error"),
+        "{err}"
+    );
+    assert!(
+        !err.contains("fmi2Terminate"),
+        "no fmi2Terminate in Initialization Mode: {err}"
+    );
+}
+
+/// The master's own logger callback: NULL instance name, category and message, fmi2Pending, an
+/// out-of-range status, non-UTF-8 bytes and printf arguments, all shown, none aborting.
+#[test]
+fn odd_logger_calls_are_shown_and_do_not_abort() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = build_cstepper(dir.path(), Variant::Good);
+    let (ok, _, err) = railcosim(&[
+        "simulate",
+        p(&fmu),
+        "--stop",
+        "0.1",
+        "--step",
+        "0.1",
+        "--start",
+        "odd_logs=1",
+        "--out",
+        p(&dir.path().join("out.csv")),
+    ]);
+    assert!(ok, "{err}");
+    for want in [
+        "[(null)] info: odd 1: NULL instance name (logEvents)",
+        "odd 2: NULL category ((null))",
+        "info: (null) (logEvents)",
+        "odd 4: status fmi2Pending (fmi2Pending, logEvents)",
+        "warning: odd 5: status 42 (invalid status 42, logEvents)",
+        "odd 6: caf\u{FFFD} \u{FFFD} (Latin-1 bytes)",
+        "odd 7: 42 args 3.142 (logEvents)",
+    ] {
+        assert!(err.contains(want), "missing {want:?} in\n{err}");
+    }
+}
+
+#[test]
+fn an_input_column_must_be_an_input_or_a_tunable_parameter() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = build_cstepper(dir.path(), Variant::Good);
+    let input = dir.path().join("in.csv");
+    // rate is a tunable calculated parameter: FMI 2.0 does not let an importer set it.
+    std::fs::write(&input, "time,u,rate\n0,0,1\n1,1,2\n").unwrap();
+    let csv = dir.path().join("out.csv");
+    let (ok, _, err) = railcosim(&[
+        "simulate",
+        p(&fmu),
+        "--stop",
+        "1",
+        "--step",
+        "0.1",
+        "--input",
+        p(&input),
+        "--out",
+        p(&csv),
+    ]);
+    assert!(!ok);
+    assert!(
+        err.contains("column \"rate\"")
+            && err.contains("causality calculatedParameter and variability tunable")
+            && err.contains("inputs and tunable parameters only"),
+        "{err}"
+    );
+    assert!(
+        !err.contains("fmi2SetReal"),
+        "refused up front, not at the first step: {err}"
     );
 }

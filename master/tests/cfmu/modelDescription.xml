@@ -29,6 +29,10 @@
     <ScalarVariable name="wagon[7].axle[1].right.YQ" valueReference="16" causality="output" variability="continuous"><Real/></ScalarVariable>
     <ScalarVariable name="bodies" valueReference="17" causality="calculatedParameter" variability="fixed"><Integer/></ScalarVariable>
     <ScalarVariable name="dofs" valueReference="18" causality="calculatedParameter" variability="fixed"><Integer/></ScalarVariable>
+    <ScalarVariable name="end_at" valueReference="19" causality="parameter" variability="fixed"><Real start="-1"/></ScalarVariable>
+    <ScalarVariable name="discard_at" valueReference="20" causality="parameter" variability="fixed"><Real start="-1"/></ScalarVariable>
+    <ScalarVariable name="odd_logs" valueReference="21" causality="parameter" variability="fixed"><Integer start="0"/></ScalarVariable>
+    <ScalarVariable name="rate" valueReference="22" causality="calculatedParameter" variability="tunable"><Real/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
