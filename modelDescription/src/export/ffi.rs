@@ -10,7 +10,7 @@ use std::os::raw::c_void;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 
-pub use fmi_sys::fmi2 as sys;
+pub use super::sys;
 
 pub use super::instance::Func;
 use super::instance::{Instance, Phase, SavedState};

@@ -7,7 +7,7 @@
 use std::cell::{Cell, RefCell};
 use std::ffi::CString;
 
-use fmi_sys::fmi2 as sys;
+use super::sys;
 
 /// The log categories of every FMU of this project (`LogCategories`, in this order).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

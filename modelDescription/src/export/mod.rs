@@ -13,6 +13,7 @@ pub mod ffi;
 mod instance;
 pub mod logger;
 mod macros;
+pub mod sys;
 
 pub use logger::{LogCategory, Logger};
 
