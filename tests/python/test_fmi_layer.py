@@ -2,6 +2,9 @@
 validation, the exported symbols, fmpy.simulate_fmu, the state machine, the GUID check, thread
 safety, FMU state round trips; and with the Stepper test FMU, panics and log formatting."""
 import math
+import pathlib
+import re
+import shutil
 import subprocess
 import threading
 
@@ -84,14 +87,66 @@ def test_fmpy_validate_reports_no_problem(path):
     assert validate_fmu(str(path)) == []
 
 
-@pytest.mark.parametrize("path", FMUS, ids=ids)
-def test_all_34_symbols_exported(path, tmp_path):
+def binary(path, platform):
     md = read_model_description(str(path))
-    so = f"{extract(str(path))}/binaries/linux64/{md.coSimulation.modelIdentifier}.so"
-    out = subprocess.run(["nm", "-D", "--defined-only", so], check=True, capture_output=True, text=True).stdout
+    ext = {"linux64": "so", "win64": "dll"}[platform]
+    return pathlib.Path(extract(str(path))) / "binaries" / platform / f"{md.coSimulation.modelIdentifier}.{ext}"
+
+
+@pytest.mark.parametrize("path", FMUS, ids=ids)
+def test_linux64_exports_exactly_the_34_functions(path):
+    out = subprocess.run(["nm", "-D", "--defined-only", str(binary(path, "linux64"))],
+                         check=True, capture_output=True, text=True).stdout
     exported = {line.split()[-1] for line in out.splitlines() if line.strip()}
-    missing = [f for f in FMI2_FUNCTIONS if f not in exported]
-    assert missing == []
+    assert exported == set(FMI2_FUNCTIONS)
+
+
+# Rust's own floor, and what RHEL/Rocky 8 (2.28) and Ubuntu 20.04 (2.31) hosts satisfy.
+GLIBC_BASELINE = (2, 17)
+
+
+@pytest.mark.parametrize("path", FMUS, ids=ids)
+def test_linux64_needs_no_glibc_above_2_17(path):
+    out = subprocess.run(["objdump", "-T", str(binary(path, "linux64"))],
+                         check=True, capture_output=True, text=True).stdout
+    versions = {tuple(int(x) for x in v.split(".")) for v in re.findall(r"GLIBC_([0-9.]+)", out)}
+    assert versions, "the library links glibc: its symbol versions must be listed"
+    assert max(versions) <= GLIBC_BASELINE, f"needs GLIBC_{'.'.join(map(str, max(versions)))}"
+
+
+def pe_exports(dll):
+    """The export table of a PE DLL, read with mingw-w64's objdump (installed by tools/setup.sh)."""
+    objdump = shutil.which("x86_64-w64-mingw32-objdump") or "objdump"
+    out = subprocess.run([objdump, "-p", str(dll)], check=True, capture_output=True, text=True).stdout
+    table = out.split("[Ordinal/Name Pointer] Table", 1)[1]
+    names = set()
+    for line in table.splitlines()[1:]:
+        m = re.match(r"\s*\[\s*\d+\]\s+(\S+)", line)
+        if not m:
+            break
+        names.add(m.group(1))
+    return names
+
+
+@pytest.mark.parametrize("path", FMUS, ids=ids)
+def test_win64_dll_exports_exactly_the_34_functions(path):
+    dll = binary(path, "win64")
+    assert dll.is_file(), "every FMU carries binaries/win64"
+    assert pe_exports(dll) == set(FMI2_FUNCTIONS)
+
+
+@pytest.mark.parametrize("path", FMUS, ids=ids)
+def test_win64_dll_needs_only_windows_system_dlls(path):
+    # No mingw runtime (libgcc_s, libwinpthread) a Windows host would lack.
+    objdump = shutil.which("x86_64-w64-mingw32-objdump") or "objdump"
+    out = subprocess.run([objdump, "-p", str(binary(path, "win64"))],
+                         check=True, capture_output=True, text=True).stdout
+    dlls = {d.lower() for d in re.findall(r"DLL Name: (\S+)", out)}
+    assert dlls and all(d in WINDOWS_SYSTEM_DLLS or d.startswith("api-ms-win-") for d in dlls), dlls
+
+
+WINDOWS_SYSTEM_DLLS = {"kernel32.dll", "msvcrt.dll", "ntdll.dll", "bcryptprimitives.dll",
+                       "advapi32.dll", "ws2_32.dll", "userenv.dll", "bcrypt.dll", "ucrtbase.dll"}
 
 
 @pytest.mark.parametrize("path", FMUS, ids=ids)

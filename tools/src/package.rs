@@ -2,8 +2,17 @@
 //! and `target/fmu-test/<id>.fmu` (test FMUs).
 //!
 //! An FMU is a zip with forward-slash paths: `modelDescription.xml` (written from the model's own
-//! variable table, so its GUID is the one the library computes), `binaries/linux64/<id>.so`, and
-//! `resources/` with the model's data files.
+//! variable table, so its GUID is the one the library computes), `binaries/linux64/<id>.so`,
+//! `binaries/win64/<id>.dll` and `resources/` with the model's data files.
+//!
+//! The binaries are built so that they load where engineers run their tools:
+//! * linux64 for glibc 2.17 (Rust's own floor; RHEL/Rocky 8 has 2.28, Ubuntu 20.04 2.31), with
+//!   `cargo zigbuild --target x86_64-unknown-linux-gnu.2.17` (zig links against that glibc's
+//!   symbol versions); a host build would need the build machine's glibc (2.36 here);
+//! * win64 cross-built for `x86_64-pc-windows-gnu` with mingw-w64's linker.
+//!
+//! `tools/setup.sh` installs both tool chains (cargo-zigbuild and ziglang with pip into the venv,
+//! the Rust target with rustup, mingw-w64 with apt).
 
 use std::fs;
 use std::io::Write;
@@ -20,6 +29,121 @@ pub struct Args {
     /// Pack only these FMUs (model identifiers); default: all.
     #[arg(long, value_delimiter = ',')]
     only: Vec<String>,
+    /// Binaries to build and pack: linux64, win64 (default: both).
+    #[arg(long, value_delimiter = ',', default_values = ["linux64", "win64"])]
+    platforms: Vec<String>,
+}
+
+/// A platform of the FMI 2.0 `binaries/` folder and how this packer builds for it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Platform {
+    Linux64,
+    Win64,
+}
+
+impl Platform {
+    fn parse(name: &str) -> Result<Platform> {
+        match name {
+            "linux64" => Ok(Platform::Linux64),
+            "win64" => Ok(Platform::Win64),
+            other => bail!("--platforms: unknown platform {other:?} (known: linux64, win64)"),
+        }
+    }
+
+    /// The folder under `binaries/`.
+    fn dir(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "linux64",
+            Platform::Win64 => "win64",
+        }
+    }
+
+    /// The Rust target triple; `.2.17` is cargo-zigbuild's glibc version suffix.
+    fn cargo_target(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "x86_64-unknown-linux-gnu.2.17",
+            Platform::Win64 => "x86_64-pc-windows-gnu",
+        }
+    }
+
+    /// The folder under the cargo target dir (the triple without the glibc suffix).
+    fn target_subdir(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "x86_64-unknown-linux-gnu",
+            Platform::Win64 => "x86_64-pc-windows-gnu",
+        }
+    }
+
+    /// The shared library's file name for `identifier`.
+    fn library(self, identifier: &str) -> String {
+        match self {
+            Platform::Linux64 => format!("lib{identifier}.so"),
+            Platform::Win64 => format!("{identifier}.dll"),
+        }
+    }
+
+    /// Its name inside the FMU (FMI 2.0, 2.3: `<modelIdentifier>.so` / `.dll`).
+    fn packed_name(self, identifier: &str) -> String {
+        match self {
+            Platform::Linux64 => format!("{identifier}.so"),
+            Platform::Win64 => format!("{identifier}.dll"),
+        }
+    }
+
+    /// The cargo command that builds `packages` for this platform.
+    fn build_command(self, root: &Path, packages: &[&str]) -> Result<Command> {
+        let mut cmd = match self {
+            Platform::Linux64 => {
+                let zigbuild = find_tool("cargo-zigbuild").context(
+                    "cargo-zigbuild is not installed (needed for glibc 2.17 binaries): run tools/setup.sh, or pip install cargo-zigbuild ziglang",
+                )?;
+                let mut c = Command::new(&zigbuild);
+                // cargo-zigbuild runs zig as `python3 -m ziglang` when no zig is on PATH: the
+                // venv's python3 (beside cargo-zigbuild) has it.
+                if let Some(bin) = zigbuild.parent() {
+                    let path = std::env::var_os("PATH").unwrap_or_default();
+                    let mut dirs = vec![bin.to_path_buf()];
+                    dirs.extend(std::env::split_paths(&path));
+                    c.env("PATH", std::env::join_paths(dirs)?);
+                }
+                c.arg("zigbuild");
+                c
+            }
+            Platform::Win64 => {
+                let mut c = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
+                c.arg("build");
+                if std::env::var_os("CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER").is_none() {
+                    if find_tool("x86_64-w64-mingw32-gcc").is_none() {
+                        bail!("x86_64-w64-mingw32-gcc is not installed (needed for the win64 DLLs): run tools/setup.sh, or apt-get install gcc-mingw-w64-x86-64");
+                    }
+                    c.env(
+                        "CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER",
+                        "x86_64-w64-mingw32-gcc",
+                    );
+                }
+                c
+            }
+        };
+        cmd.current_dir(root)
+            .args(["--release", "--target", self.cargo_target()]);
+        for p in packages {
+            cmd.args(["-p", p]);
+        }
+        Ok(cmd)
+    }
+}
+
+/// `name` on PATH, else in the project's venv (`RAILCOSIM_VENV` or `.venv/`), as tools/setup.sh
+/// installs it.
+fn find_tool(name: &str) -> Option<PathBuf> {
+    let mut dirs: Vec<PathBuf> = std::env::var_os("PATH")
+        .map(|p| std::env::split_paths(&p).collect())
+        .unwrap_or_default();
+    if let Some(v) = std::env::var_os("RAILCOSIM_VENV") {
+        dirs.push(PathBuf::from(v).join("bin"));
+    }
+    dirs.push(workspace_root().join(".venv").join("bin"));
+    dirs.into_iter().map(|d| d.join(name)).find(|p| p.is_file())
 }
 
 /// One FMU the packer knows: its thin crate, where its resources live, and how to describe it.
@@ -89,63 +213,103 @@ pub fn run(args: Args) -> Result<()> {
     if specs.is_empty() {
         bail!("--only {:?} names no known FMU", args.only);
     }
-    let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
-    cmd.current_dir(&root).args(["build", "--release"]);
-    for s in &specs {
-        cmd.args(["-p", s.package]);
+    let platforms: Vec<Platform> = args
+        .platforms
+        .iter()
+        .map(|p| Platform::parse(p))
+        .collect::<Result<_>>()?;
+    if platforms.is_empty() {
+        bail!("--platforms names no platform");
     }
-    let status = cmd
-        .status()
-        .context("running cargo build for the FMU crates")?;
-    if !status.success() {
-        bail!("cargo build of the FMU crates failed ({status})");
+    let packages: Vec<&str> = specs.iter().map(|s| s.package).collect();
+    for &p in &platforms {
+        let started = std::time::Instant::now();
+        let status = p
+            .build_command(&root, &packages)?
+            .status()
+            .with_context(|| format!("running the {} build of the FMU crates", p.dir()))?;
+        if !status.success() {
+            bail!(
+                "the {} build ({}) of the FMU crates failed ({status})",
+                p.dir(),
+                p.cargo_target()
+            );
+        }
+        println!(
+            "built {} binaries ({}) in {:.0} s",
+            p.dir(),
+            p.cargo_target(),
+            started.elapsed().as_secs_f64()
+        );
     }
     let target = target_dir();
     let when = humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string();
     for s in &specs {
-        let lib = target
-            .join("release")
-            .join(format!("lib{}.so", s.identifier));
+        let libs: Vec<(Platform, PathBuf)> = platforms
+            .iter()
+            .map(|&p| {
+                (
+                    p,
+                    target
+                        .join(p.target_subdir())
+                        .join("release")
+                        .join(p.library(s.identifier)),
+                )
+            })
+            .collect();
         let out_dir = target.join(if s.test_only { "fmu-test" } else { "fmu" });
         fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
         let out = out_dir.join(format!("{}.fmu", s.identifier));
         let md = (s.describe)(Some(when.clone()))?;
         pack(
             &md,
-            &lib,
+            &libs,
             s.resources.map(|r| root.join(r)).as_deref(),
             &out,
         )?;
         println!(
-            "packed {} ({} variables, guid {})",
+            "packed {} ({} variables, guid {}; {})",
             out.display(),
             md.model_variables.len(),
-            md.guid
+            md.guid,
+            platforms
+                .iter()
+                .map(|p| p.dir())
+                .collect::<Vec<_>>()
+                .join(", ")
         );
     }
     Ok(())
 }
 
-fn pack(md: &ModelDescription, lib: &Path, resources: Option<&Path>, out: &Path) -> Result<()> {
+fn pack(
+    md: &ModelDescription,
+    libs: &[(Platform, PathBuf)],
+    resources: Option<&Path>,
+    out: &Path,
+) -> Result<()> {
     let id = &md
         .co_simulation
         .as_ref()
         .context("no CoSimulation element")?
         .model_identifier;
-    let so =
-        fs::read(lib).with_context(|| format!("reading the built library {}", lib.display()))?;
     let file = fs::File::create(out).with_context(|| format!("creating {}", out.display()))?;
     let mut zip = zip::ZipWriter::new(file);
     let opts = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
     zip.start_file("modelDescription.xml", opts)?;
     zip.write_all(model_description::xml::write(md).as_bytes())?;
     zip.add_directory("binaries/", opts)?;
-    zip.add_directory("binaries/linux64/", opts)?;
-    zip.start_file(
-        format!("binaries/linux64/{id}.so"),
-        opts.unix_permissions(0o755),
-    )?;
-    zip.write_all(&so)?;
+    for (platform, lib) in libs {
+        let bytes = fs::read(lib)
+            .with_context(|| format!("reading the built library {}", lib.display()))?;
+        let dir = format!("binaries/{}/", platform.dir());
+        zip.add_directory(&dir, opts)?;
+        zip.start_file(
+            format!("{dir}{}", platform.packed_name(id)),
+            opts.unix_permissions(0o755),
+        )?;
+        zip.write_all(&bytes)?;
+    }
     zip.add_directory("resources/", opts)?;
     if let Some(dir) = resources {
         add_tree(&mut zip, dir, "resources", opts)?;
