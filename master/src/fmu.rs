@@ -221,22 +221,9 @@ pub fn platform_folder() -> &'static str {
     }
 }
 
-/// A `file:` URI for an absolute folder, percent-encoding what RFC 3986 does not allow in a path.
+/// The `file:` URI of an absolute folder (see [`model_description::uri::folder_uri`]).
 pub fn file_uri(path: &Path) -> String {
-    let abs = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
-    let mut uri = String::from("file://");
-    for b in abs.to_string_lossy().bytes() {
-        match b {
-            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'.' | b'_' | b'~' | b'/' => {
-                uri.push(b as char)
-            }
-            _ => uri.push_str(&format!("%{b:02X}")),
-        }
-    }
-    if !uri.ends_with('/') {
-        uri.push('/');
-    }
-    uri
+    model_description::uri::folder_uri(path)
 }
 
 /// The kind of FMI function a variable travels through.

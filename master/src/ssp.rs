@@ -366,38 +366,17 @@ fn read_enumeration(e: &Element, err: &ErrFn<'_>) -> Result<Enumeration, String>
 }
 
 fn resolve_source(source: &str, base: &Path) -> Result<PathBuf, String> {
-    let path = if let Some(rest) = source.strip_prefix("file://") {
-        rest.to_string()
-    } else if let Some(rest) = source.strip_prefix("file:") {
-        rest.to_string()
+    use model_description::uri;
+    let p = if source.starts_with("file:") {
+        uri::path_from_file_uri(source).map_err(|e| format!("source {source:?}: {e}"))?
     } else if source.contains("://") {
         return Err(format!(
             "source {source:?}: only relative paths and file: URIs are supported"
         ));
     } else {
-        source.to_string()
+        PathBuf::from(uri::decode_reference(source).map_err(|e| format!("source: {e}"))?)
     };
-    let p = PathBuf::from(percent_decode(&path));
     Ok(if p.is_absolute() { p } else { base.join(p) })
-}
-
-fn percent_decode(s: &str) -> String {
-    let b = s.as_bytes();
-    let hex = |c: u8| (c as char).to_digit(16);
-    let mut out = Vec::with_capacity(b.len());
-    let mut i = 0;
-    while i < b.len() {
-        if b[i] == b'%' && i + 2 < b.len() {
-            if let (Some(h), Some(l)) = (hex(b[i + 1]), hex(b[i + 2])) {
-                out.push((h * 16 + l) as u8);
-                i += 3;
-                continue;
-            }
-        }
-        out.push(b[i]);
-        i += 1;
-    }
-    String::from_utf8_lossy(&out).into_owned()
 }
 
 fn read_component(e: &Element, base: &Path, err: &ErrFn<'_>) -> Result<Component, String> {
@@ -944,11 +923,5 @@ mod tests {
         assert!(parse(&text, Path::new("."), "t.ssd")
             .unwrap_err()
             .contains("SSP 1.0"));
-    }
-
-    #[test]
-    fn percent_decoding() {
-        assert_eq!(percent_decode("a%20b%2Fc"), "a b/c");
-        assert_eq!(percent_decode("100%"), "100%");
     }
 }

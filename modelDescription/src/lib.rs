@@ -8,6 +8,7 @@
 //! * [`export`]: the Co-Simulation export layer: the [`export::Model`] trait a model implements and
 //!   the [`export_fmu!`] macro a thin FMU crate invokes to emit all 34 `fmi2*` C symbols.
 //! * [`state`]: byte (de)serialization helpers for FMU states.
+//! * [`uri`]: `file:` URIs <-> local paths (POSIX and Windows forms), for every crate.
 //! * [`xmltree`]: the namespace-aware XML element tree both XML readers of the project walk.
 
 pub mod description;
@@ -15,6 +16,7 @@ pub mod export;
 pub mod guid;
 pub mod state;
 pub mod units;
+pub mod uri;
 pub mod variables;
 pub mod xml;
 pub mod xmltree;

@@ -133,29 +133,10 @@ unsafe fn c_str<'a>(p: fmi2String, what: &str) -> Result<&'a str, String> {
         .map_err(|_| format!("{what} is not valid UTF-8"))
 }
 
-/// The folder of a `file:` resource URI: `file:///p`, `file:/p` and `file://localhost/p`, with
-/// percent-decoding. A plain path is accepted too (some importers pass one).
+/// The folder of a `file:` resource URI (every form of [`crate::uri`], Windows ones included
+/// when running on Windows).
 pub fn resource_dir_from_uri(uri: &str) -> Result<PathBuf, String> {
-    let path = if let Some(rest) = uri.strip_prefix("file://localhost/") {
-        format!("/{rest}")
-    } else if let Some(rest) = uri.strip_prefix("file:///") {
-        format!("/{rest}")
-    } else if let Some(rest) = uri.strip_prefix("file://") {
-        return Err(format!(
-            "resource URI {uri:?} names the host {:?}: only local files are supported",
-            rest.split('/').next().unwrap_or("")
-        ));
-    } else if let Some(rest) = uri.strip_prefix("file:") {
-        rest.to_string()
-    } else if uri.contains("://") {
-        return Err(format!("resource URI {uri:?} is not a file: URI"));
-    } else {
-        uri.to_string()
-    };
-    let decoded = percent_encoding::percent_decode_str(&path)
-        .decode_utf8()
-        .map_err(|_| format!("resource URI {uri:?} does not decode to UTF-8"))?;
-    Ok(PathBuf::from(decoded.into_owned()))
+    crate::uri::path_from_file_uri(uri).map_err(|e| format!("resource location: {e}"))
 }
 
 // --- common functions ---------------------------------------------------------------------
@@ -962,20 +943,15 @@ mod tests {
     use std::path::PathBuf;
 
     #[test]
-    fn resource_uris_of_every_form_decode_to_the_same_folder() {
-        let want = PathBuf::from("/tmp/my fmu/resources");
-        for uri in [
-            "file:///tmp/my%20fmu/resources",
-            "file:/tmp/my%20fmu/resources",
-            "file://localhost/tmp/my%20fmu/resources",
-            "/tmp/my fmu/resources",
-        ] {
-            assert_eq!(dir(uri).unwrap(), want, "{uri}");
-        }
-        assert!(dir("file://server/share/x").unwrap_err().contains("server"));
-        assert!(dir("http://example.org/x")
-            .unwrap_err()
-            .contains("not a file: URI"));
-        assert!(dir("file:///bad%FF").is_err());
+    fn resource_uris_decode_to_the_folder_and_errors_name_the_uri() {
+        assert_eq!(
+            dir("file:///tmp/my%20fmu/resources").unwrap(),
+            PathBuf::from("/tmp/my fmu/resources")
+        );
+        let e = dir("http://example.org/x").unwrap_err();
+        assert!(
+            e.starts_with("resource location:") && e.contains("http://example.org/x"),
+            "{e}"
+        );
     }
 }
