@@ -2,6 +2,7 @@
 validation, the exported symbols, fmpy.simulate_fmu, the state machine, the GUID check, thread
 safety, FMU state round trips; and with the Stepper test FMU, panics and log formatting."""
 import math
+import os
 import pathlib
 import re
 import shutil
@@ -398,3 +399,66 @@ def test_strings_enumerations_booleans_and_reset(fmu_test_dir):
     assert r.fmu.getString([r.vr["label"]]) == [b"stepper"]
     assert r.fmu.getInteger([r.vr["steps"]]) == [0]
     r.free()
+
+
+# --- win64 under wine: the DLL loads and steps on a Windows host ---------------------------------
+
+WINHOST = pathlib.Path(__file__).resolve().parents[1] / "fmus" / "winhost"
+
+
+@pytest.fixture(scope="session")
+def winhost(tmp_path_factory):
+    """winhost.exe (a minimal C importer) built with mingw-w64, with a wine prefix of its own."""
+    wine, gcc = shutil.which("wine"), shutil.which("x86_64-w64-mingw32-gcc")
+    if not wine or not gcc:
+        pytest.skip("wine or mingw-w64 not installed (tools/setup.sh installs both)")
+    d = tmp_path_factory.mktemp("winhost")
+    subprocess.run([gcc, "-O2", "-o", str(d / "winhost.exe"), str(WINHOST / "winhost.c")], check=True)
+    # wine 8.0 lacks bcryptprimitives.dll (every Windows 10/11 has it): a stand-in beside the exe.
+    subprocess.run([gcc, "-shared", "-O2", "-o", str(d / "bcryptprimitives.dll"),
+                    str(WINHOST / "bcryptprimitives_stub.c"), "-ladvapi32"], check=True)
+    env = dict(os.environ, WINEPREFIX=str(d / "prefix"), WINEDEBUG="-all")
+
+    def run(fmu, h, n, sets=(), gets=()):
+        md = read_model_description(str(fmu))
+        unzipped = pathlib.Path(extract(str(fmu)))
+        # wine maps the Linux root to drive Z: the FMU sees a Windows path and a file:///Z:/ URI.
+        win = lambda p: "Z:" + str(p).replace("/", "\\")
+        uri = "file:///Z:" + str(unzipped / "resources").replace(" ", "%20")
+        dll = unzipped / "binaries" / "win64" / f"{md.coSimulation.modelIdentifier}.dll"
+        args = [wine, str(d / "winhost.exe"), win(dll), md.guid, uri, repr(h), str(n)]
+        for vr, v in sets:
+            args += ["set", str(vr), repr(v)]
+        for vr in gets:
+            args += ["get", str(vr)]
+        out = subprocess.run(args, env=env, capture_output=True, text=True, timeout=300)
+        assert out.returncode == 0, out.stdout + out.stderr
+        values = dict(line.split("=", 1) for line in out.stdout.splitlines() if "=" in line
+                      and not line.startswith("log"))
+        return {k: float(v) for k, v in values.items()}
+
+    return run
+
+
+def test_win64_stepper_runs_under_wine_with_the_exact_solution(fmu_test_dir, winhost):
+    vr = {v.name: v.valueReference for v in read_model_description(str(stepper(fmu_test_dir))).modelVariables}
+    got = winhost(stepper(fmu_test_dir), 0.01, 10, sets=[(vr["k"], 2.0), (vr["x0"], 3.0)], gets=[vr["x"]])
+    assert got["t"] == pytest.approx(0.1, abs=1e-15)
+    # x = 3 exp(-2 t), integrated exactly per step: only rounding (1e-15 relative) differs.
+    assert got[f"vr{vr['x']}"] == pytest.approx(3.0 * math.exp(-0.2), rel=1e-13)
+
+
+def test_win64_train_ltd_reads_its_resources_and_matches_linux(fmu_dir, winhost):
+    path = fmu_dir / "TrainLTD.fmu"
+    if not path.exists():
+        pytest.skip("TrainLTD.fmu not packed")
+    md = read_model_description(str(path))
+    names = ["vehicle[1].v", "vehicle[120].s"]
+    vrs = [next(v.valueReference for v in md.modelVariables if v.name == n) for n in names]
+    h, n = 0.001, 200
+    got = winhost(path, h, n, gets=vrs)
+    res = simulate_fmu(str(path), stop_time=n * h, output_interval=h, output=names)
+    assert res["time"][-1] == pytest.approx(n * h, abs=1e-12)
+    for name, vr in zip(names, vrs):
+        # Same code, other libm (msvcrt vs glibc): agreement to 1e-12 relative, not bit for bit.
+        assert got[f"vr{vr}"] == pytest.approx(res[name][-1], rel=1e-12, abs=1e-12), name
