@@ -347,21 +347,23 @@ extern "C" fn railcosim_fmu_log_text(
 ) {
     let _ = std::panic::catch_unwind(|| {
         // SAFETY: the FMU passes NULL or NUL-terminated strings; the shim passes its own buffer.
-        let (name, category, message) = unsafe {
-            (
-                fmu_text(instance_name),
-                fmu_text(category),
-                fmu_text(message),
-            )
-        };
+        // The category is not shown (the level says the status), only noted when NULL.
+        let (name, message) = unsafe { (fmu_text(instance_name), fmu_text(message)) };
+        let category_missing = category.is_null();
         let (level, label) = fmu_log_level(status);
-        let label = match label {
-            Some(l) => format!("{l}, "),
-            None => String::new(),
+        // The usual line is "[instance] level: message"; what the level cannot say is added.
+        let mut notes: Vec<String> = label.into_iter().collect();
+        if category_missing {
+            notes.push("category (null)".into());
+        }
+        let notes = if notes.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", notes.join(", "))
         };
         log::logger().log(
             &log::Record::builder()
-                .args(format_args!("{message} ({label}{category})"))
+                .args(format_args!("{message}{notes}"))
                 .level(level)
                 .module_path(Some("logger"))
                 .target(&name)

@@ -610,13 +610,13 @@ fn odd_logger_calls_are_shown_and_do_not_abort() {
     ]);
     assert!(ok, "{err}");
     for want in [
-        "[(null)] info: odd 1: NULL instance name (logEvents)",
-        "odd 2: NULL category ((null))",
-        "info: (null) (logEvents)",
-        "odd 4: status fmi2Pending (fmi2Pending, logEvents)",
-        "warning: odd 5: status 42 (invalid status 42, logEvents)",
-        "odd 6: caf\u{FFFD} \u{FFFD} (Latin-1 bytes)",
-        "odd 7: 42 args 3.142 (logEvents)",
+        "[(null)] info: odd 1: NULL instance name\n",
+        "] info: odd 2: NULL category (category (null))\n",
+        "] info: (null)\n",
+        "] info: odd 4: status fmi2Pending (fmi2Pending)\n",
+        "] warning: odd 5: status 42 (invalid status 42)\n",
+        "] warning: odd 6: caf\u{FFFD} \u{FFFD} (Latin-1 bytes)\n",
+        "] info: odd 7: 42 args 3.142\n",
     ] {
         assert!(err.contains(want), "missing {want:?} in\n{err}");
     }

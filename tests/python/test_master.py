@@ -87,6 +87,56 @@ def test_simulate_equals_fmpy_bit_for_bit_on_stepper(master, stepper, tmp_path):
     assert_bitwise_equal(header, data, result)
 
 
+def write_input(path, rows):
+    with open(path, "w") as f:
+        f.write("time,u,enabled\n")
+        for t, u, e in rows:
+            f.write(f"{t!r},{u!r},{e}\n")
+
+
+def both_runs(master, stepper, tmp_path, rows):
+    inp = tmp_path / "input.csv"
+    write_input(inp, rows)
+    out = tmp_path / "master.csv"
+    outputs = ["x", "y", "steps"]
+    run_master(master, "simulate", stepper, "--stop", 1, "--step", 0.01, "--input", inp,
+               "--start", "k=2", "--outputs", ",".join(outputs), "--out", out)
+    header, data = read_master_csv(out)
+    signals = np.array(rows, dtype=[("time", np.double), ("u", np.double), ("enabled", np.bool_)])
+    result = simulate_fmu(str(stepper), stop_time=1.0, output_interval=0.01, input=signals,
+                          start_values={"k": 2.0}, output=outputs)
+    return header, data, result
+
+
+def test_input_step_and_discrete_column_equal_fmpy_bit_for_bit(master, stepper, tmp_path):
+    # The README's claim, on the two cases it names: a repeated time (a step in u at 0.25 s: the
+    # value after it applies from 0.25 s on) and a discrete column (enabled, a Boolean input,
+    # held), with the events on the communication grid.
+    rows = [(0.0, 0.0, 1), (0.25, 1.0, 1), (0.25, 3.0, 1), (0.5, 2.0, 0), (0.75, 2.5, 1), (1.0, -1.0, 1)]
+    header, data, result = both_runs(master, stepper, tmp_path, rows)
+    assert_bitwise_equal(header, data, result)
+    t, y, x = data[:, 0], data[:, header.index("y")], data[:, header.index("x")]
+    # y = u set for the step that ends at the row: 3.0 for the step from the repeated time 0.25.
+    assert y[np.argmin(abs(t - 0.26))] == 3.0
+    # x frozen while enabled is false: the steps from 0.5 to 0.75.
+    frozen = (t >= 0.5) & (t <= 0.75)
+    assert np.all(x[frozen] == x[np.argmin(abs(t - 0.5))]) and x[np.argmin(abs(t - 0.76))] != x[frozen][0]
+
+
+def test_an_input_event_off_the_grid_is_where_fmpy_and_railcosim_differ(master, stepper, tmp_path):
+    # fmpy inserts a communication point at an input event between two grid points when the FMU
+    # can handle a variable step (Stepper can); railcosim keeps its fixed grid and applies the new
+    # value from the first grid point after the event (README: "Input tables"). Identical up to
+    # the event.
+    rows = [(0.0, 0.0, 1), (0.5, 2.0, 0), (0.755, 2.5, 1), (1.0, -1.0, 1)]
+    header, data, result = both_runs(master, stepper, tmp_path, rows)
+    assert 0.755 in result["time"] and 0.755 not in data[:, 0]
+    before = data[:, 0] <= 0.75
+    for i, name in enumerate(header):
+        theirs = np.asarray(result[name], dtype=float)[: before.sum()]
+        assert np.array_equal(data[before, i].view(np.int64), theirs.view(np.int64)), name
+
+
 def test_simulate_equals_fmpy_bit_for_bit_on_train_ltd(master, fmu_dir, tmp_path):
     fmu = fmu_dir / "TrainLTD.fmu"
     if not fmu.is_file():
