@@ -60,6 +60,8 @@ pub struct ComponentSpec {
 pub struct Link {
     pub from: (usize, String),
     pub to: (usize, String),
+    /// SSP unit conversion of a Real connection: the input gets `a * output + b`.
+    pub conversion: Option<(f64, f64)>,
 }
 
 /// What the CSV holds besides `time`.
@@ -165,11 +167,13 @@ struct Batch<T> {
     vals: Vec<T>,
 }
 
-/// Inputs fed from the bus: `vals[i] = bus[src[i]]`.
+/// Inputs fed from the bus: `vals[i] = bus[src[i]]`, then for each `(i, a, b)` of `convert`
+/// `vals[i] = a vals[i] + b` (SSP unit conversions; unconverted inputs are copied bit for bit).
 #[derive(Default)]
 struct Feed<T> {
     batch: Batch<T>,
     src: Vec<usize>,
+    convert: Vec<(usize, f64, f64)>,
 }
 
 impl<T: Copy> Feed<T> {
@@ -177,6 +181,15 @@ impl<T: Copy> Feed<T> {
     fn gather(&mut self, bus: &[T]) {
         for (v, &s) in self.batch.vals.iter_mut().zip(&self.src) {
             *v = bus[s];
+        }
+    }
+}
+
+impl Feed<f64> {
+    #[inline]
+    fn convert(&mut self) {
+        for &(i, a, b) in &self.convert {
+            self.batch.vals[i] = a * self.batch.vals[i] + b;
         }
     }
 }
@@ -224,6 +237,7 @@ impl Comp {
     #[inline]
     fn set_inputs(&mut self, bus: &Bus) -> Result<(), CallError> {
         self.in_real.gather(&bus.real);
+        self.in_real.convert();
         self.in_int.gather(&bus.int);
         self.in_bool.gather(&bus.boolean);
         self.inst
@@ -374,7 +388,7 @@ impl Engine {
         // Resolve connections: slots on the bus for each distinct source output.
         let mut sources: Vec<BTreeMap<(VarKind, u32), (String, usize)>> = vec![BTreeMap::new(); n];
         // Per component: (kind, input vr, (source component, source vr)).
-        type Feeds = Vec<Vec<(VarKind, u32, (usize, u32))>>;
+        type Feeds = Vec<Vec<(VarKind, u32, (usize, u32), Option<(f64, f64)>)>>;
         let mut fed: Feeds = vec![Vec::new(); n];
         let mut connected_inputs: Vec<Vec<u32>> = vec![Vec::new(); n];
         for l in &links {
@@ -412,7 +426,12 @@ impl Engine {
             sources[l.from.0]
                 .entry((kind, va.value_reference))
                 .or_insert((an.clone(), len));
-            fed[l.to.0].push((kind, vb.value_reference, (l.from.0, va.value_reference)));
+            fed[l.to.0].push((
+                kind,
+                vb.value_reference,
+                (l.from.0, va.value_reference),
+                l.conversion,
+            ));
             connected_inputs[l.to.0].push(vb.value_reference);
         }
 
@@ -534,10 +553,13 @@ impl Engine {
             let mut in_real = Feed::<f64>::default();
             let mut in_int = Feed::<i32>::default();
             let mut in_bool = Feed::<i32>::default();
-            for &(kind, vr, (src_c, src_vr)) in &fed[ci] {
+            for &(kind, vr, (src_c, src_vr), conversion) in &fed[ci] {
                 let s = slot[&(src_c, kind, src_vr)];
                 match kind {
                     VarKind::Real => {
+                        if let Some((a, b)) = conversion {
+                            in_real.convert.push((in_real.batch.vrs.len(), a, b));
+                        }
                         in_real.batch.vrs.push(vr);
                         in_real.src.push(s);
                     }

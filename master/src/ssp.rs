@@ -80,7 +80,19 @@ pub struct Connector {
     pub name: String,
     pub kind: ConnectorKind,
     pub ty: ConnectorType,
+    /// `ssc:Real/@unit`: the name of a unit of the root `ssd:Units`.
+    pub unit: Option<String>,
     pub line: usize,
+}
+
+/// An SSP unit (`ssc:Unit` with its `ssc:BaseUnit`): value_SI = factor * value + offset, in the
+/// SI base units with these exponents (kg, m, s, A, K, mol, cd, rad), as FMI 2.0's BaseUnit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Unit {
+    pub name: String,
+    pub exponents: [i32; 8],
+    pub factor: f64,
+    pub offset: f64,
 }
 
 /// A parameter value of an `ssv:ParameterSet`.
@@ -126,6 +138,8 @@ pub struct Connection {
     pub start_connector: String,
     pub end_element: String,
     pub end_connector: String,
+    /// `suppressUnitConversion="true"`: the value passes unconverted.
+    pub suppress_unit_conversion: bool,
     pub line: usize,
 }
 
@@ -147,6 +161,8 @@ pub struct SystemDescription {
     pub components: Vec<Component>,
     pub connections: Vec<Connection>,
     pub enumerations: Vec<Enumeration>,
+    /// The root `ssd:Units`.
+    pub units: Vec<Unit>,
     /// The .ssd file (inside the unpacked archive for an .ssp), for messages.
     pub file: PathBuf,
     /// The unpacked `.ssp` (removed with this value).
@@ -156,6 +172,10 @@ pub struct SystemDescription {
 impl SystemDescription {
     pub fn component(&self, name: &str) -> Option<&Component> {
         self.components.iter().find(|c| c.name == name)
+    }
+
+    pub fn unit(&self, name: &str) -> Option<&Unit> {
+        self.units.iter().find(|u| u.name == name)
     }
 
     pub fn enumeration(&self, name: &str) -> Option<&Enumeration> {
@@ -222,6 +242,7 @@ pub fn parse(xml: &str, base: &Path, shown: &str) -> Result<SystemDescription, S
 
     let mut system_el = None;
     let mut enumerations = Vec::new();
+    let mut units = Vec::new();
     for c in &root.children {
         match (c.ns.as_str(), c.name.as_str()) {
             (NS_SSD, "System") if system_el.is_none() => system_el = Some(c),
@@ -231,10 +252,16 @@ pub fn parse(xml: &str, base: &Path, shown: &str) -> Result<SystemDescription, S
                     enumerations.push(read_enumeration(e, &err)?);
                 }
             }
-            (NS_SSD, "Units")
-            | (NS_SSD, "DefaultExperiment")
-            | (NS_SSC, "Annotations")
-            | (NS_SSD, "Annotations") => {}
+            (NS_SSD, "Units") => {
+                for u in &c.children {
+                    let unit = read_unit(u, &err)?;
+                    if units.iter().any(|x: &Unit| x.name == unit.name) {
+                        return Err(err(u, format!("unit {:?} is defined twice", unit.name)));
+                    }
+                    units.push(unit);
+                }
+            }
+            (NS_SSD, "DefaultExperiment") | (NS_SSC, "Annotations") | (NS_SSD, "Annotations") => {}
             _ => {
                 return Err(err(
                     c,
@@ -317,6 +344,7 @@ pub fn parse(xml: &str, base: &Path, shown: &str) -> Result<SystemDescription, S
         components,
         connections,
         enumerations,
+        units,
         file: PathBuf::from(shown),
         _unpacked: None,
     };
@@ -333,6 +361,52 @@ type ErrFn<'a> = dyn Fn(&Element, String) -> String + 'a;
 fn required<'e>(el: &'e Element, k: &str, err: &ErrFn<'_>) -> Result<&'e str, String> {
     el.attr(k)
         .ok_or_else(|| err(el, format!("attribute {k} is required")))
+}
+
+fn read_unit(u: &Element, err: &ErrFn<'_>) -> Result<Unit, String> {
+    if u.ns != NS_SSC || u.name != "Unit" {
+        return Err(err(u, "Units holds ssc:Unit elements only".into()));
+    }
+    let name = required(u, "name", err)?.to_string();
+    let base = u
+        .children
+        .iter()
+        .find(|b| b.ns == NS_SSC && b.name == "BaseUnit")
+        .ok_or_else(|| err(u, format!("unit {name:?} has no ssc:BaseUnit")))?;
+    let mut exponents = [0i32; 8];
+    for (i, k) in ["kg", "m", "s", "A", "K", "mol", "cd", "rad"]
+        .iter()
+        .enumerate()
+    {
+        if let Some(v) = base.attr(k) {
+            exponents[i] = v
+                .trim()
+                .parse()
+                .map_err(|_| err(base, format!("unit {name:?}: {k}={v:?} is not an integer")))?;
+        }
+    }
+    let number = |k: &str, default: f64| -> Result<f64, String> {
+        match base.attr(k) {
+            None => Ok(default),
+            Some(v) => parse_xs_double(v).filter(|x| x.is_finite()).ok_or_else(|| {
+                err(
+                    base,
+                    format!("unit {name:?}: {k}={v:?} is not a finite number"),
+                )
+            }),
+        }
+    };
+    let factor = number("factor", 1.0)?;
+    if factor == 0.0 {
+        return Err(err(base, format!("unit {name:?}: factor must not be 0")));
+    }
+    let offset = number("offset", 0.0)?;
+    Ok(Unit {
+        name,
+        exponents,
+        factor,
+        offset,
+    })
 }
 
 fn read_enumeration(e: &Element, err: &ErrFn<'_>) -> Result<Enumeration, String> {
@@ -452,9 +526,13 @@ fn read_connector(k: &Element, err: &ErrFn<'_>) -> Result<Connector, String> {
     let kind = ConnectorKind::parse(kind_text)
         .ok_or_else(|| err(k, format!("kind {kind_text:?} is none of input, output, parameter, calculatedParameter, inout")))?;
     let mut ty = None;
+    let mut unit = None;
     for t in &k.children {
         let this = match (t.ns.as_str(), t.name.as_str()) {
-            (NS_SSC, "Real") => ConnectorType::Real,
+            (NS_SSC, "Real") => {
+                unit = t.attr("unit").filter(|u| !u.is_empty()).map(str::to_string);
+                ConnectorType::Real
+            }
             (NS_SSC, "Integer") => ConnectorType::Integer,
             (NS_SSC, "Boolean") => ConnectorType::Boolean,
             (NS_SSC, "String") => ConnectorType::String,
@@ -490,6 +568,7 @@ fn read_connector(k: &Element, err: &ErrFn<'_>) -> Result<Connector, String> {
         name,
         kind,
         ty,
+        unit,
         line: k.line,
     })
 }
@@ -670,11 +749,22 @@ fn read_connection(e: &Element, err: &ErrFn<'_>) -> Result<Connection, String> {
             _ => return Err(err(c, "unexpected element in Connection".into())),
         }
     }
+    let suppress_unit_conversion = match e.attr("suppressUnitConversion") {
+        None | Some("false") | Some("0") => false,
+        Some("true") | Some("1") => true,
+        Some(v) => {
+            return Err(err(
+                e,
+                format!("suppressUnitConversion={v:?} is not an xs:boolean"),
+            ))
+        }
+    };
     Ok(Connection {
         start_element,
         start_connector,
         end_element,
         end_connector,
+        suppress_unit_conversion,
         line: e.line,
     })
 }

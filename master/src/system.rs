@@ -28,6 +28,61 @@ pub struct RunOptions<'a> {
     pub strategy: Option<&'a str>,
 }
 
+/// The linear map `end = a start + b` a connection applies between the units of its two
+/// connectors (SSP 1.0: `ssd:Units` and `ssc:Real/@unit`), or `None` when the value passes as is:
+/// no unit on either side, the same unit, `suppressUnitConversion`, or a unit not defined in
+/// `ssd:Units` (a warning naming it). Units of different dimensions are refused, naming the
+/// connection.
+pub fn unit_conversion(
+    sys: &SystemDescription,
+    c: &crate::ssp::Connection,
+    shown: &str,
+) -> Result<Option<(f64, f64)>> {
+    let unit_of = |element: &str, connector: &str| {
+        sys.component(element)
+            .and_then(|comp| comp.connector(connector))
+            .and_then(|k| k.unit.clone())
+    };
+    let (Some(from), Some(to)) = (
+        unit_of(&c.start_element, &c.start_connector),
+        unit_of(&c.end_element, &c.end_connector),
+    ) else {
+        return Ok(None);
+    };
+    let what = format!(
+        "{shown}: line {}: connection {}.{} -> {}.{}",
+        c.line, c.start_element, c.start_connector, c.end_element, c.end_connector
+    );
+    if from == to {
+        return Ok(None);
+    }
+    let (Some(uf), Some(ut)) = (sys.unit(&from), sys.unit(&to)) else {
+        let missing = if sys.unit(&from).is_none() {
+            &from
+        } else {
+            &to
+        };
+        log::warn!(
+            "{what}: unit {missing:?} is not defined in ssd:Units; the value passes unconverted"
+        );
+        return Ok(None);
+    };
+    if uf.exponents != ut.exponents {
+        bail!("{what}: the units {from:?} and {to:?} are of different dimensions (SI base exponents kg, m, s, A, K, mol, cd, rad: {:?} and {:?})", uf.exponents, ut.exponents);
+    }
+    if c.suppress_unit_conversion {
+        return Ok(None);
+    }
+    // value_SI = factor value + offset on both sides.
+    let a = uf.factor / ut.factor;
+    let b = (uf.offset - ut.offset) / ut.factor;
+    Ok(if a == 1.0 && b == 0.0 {
+        None
+    } else {
+        Some((a, b))
+    })
+}
+
 /// The default output interval: the multiple of the step nearest to 0.01 s (at least the step).
 pub fn default_output_interval(step: f64) -> f64 {
     let m = (0.01 / step).round().max(1.0);
@@ -86,10 +141,9 @@ pub fn prepare(system: &Path, o: &RunOptions<'_>) -> Result<Setup> {
             .map_err(|e| anyhow!("--start {s:?}: {e}"))?;
         spec.starts.push((var.to_string(), value));
     }
-    let links = sys
-        .connections
-        .iter()
-        .map(|c| Link {
+    let mut links = Vec::with_capacity(sys.connections.len());
+    for c in &sys.connections {
+        links.push(Link {
             from: (
                 index(&c.start_element).expect("validated"),
                 c.start_connector.clone(),
@@ -98,8 +152,9 @@ pub fn prepare(system: &Path, o: &RunOptions<'_>) -> Result<Setup> {
                 index(&c.end_element).expect("validated"),
                 c.end_connector.clone(),
             ),
-        })
-        .collect();
+            conversion: unit_conversion(&sys, c, &shown)?,
+        });
+    }
     let columns = match o.outputs {
         None => Columns::Default,
         Some(list) => Columns::Chosen(

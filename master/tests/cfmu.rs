@@ -654,3 +654,111 @@ fn an_input_column_must_be_an_input_or_a_tunable_parameter() {
         "refused up front, not at the first step: {err}"
     );
 }
+
+/// The chain A.x -> B.u with units on the two connectors, `ssd:Units` and optionally
+/// suppressUnitConversion.
+fn unit_chain(from: &str, to: &str, units: &str, suppress: bool) -> String {
+    let ssd = chain_ssd("CStepper.fmu", 1.0, 3.0)
+        .replacen(
+            r#"<ssd:Connector name="x" kind="output"><ssc:Real/>"#,
+            &format!(r#"<ssd:Connector name="x" kind="output"><ssc:Real unit="{from}"/>"#),
+            1,
+        )
+        .replacen(
+            "<ssd:Connector name=\"u\" kind=\"input\"><ssc:Real/>",
+            "@@U@@",
+            1,
+        )
+        .replacen(
+            "<ssd:Connector name=\"u\" kind=\"input\"><ssc:Real/>",
+            &format!(r#"<ssd:Connector name="u" kind="input"><ssc:Real unit="{to}"/>"#),
+            1,
+        )
+        .replacen(
+            "@@U@@",
+            "<ssd:Connector name=\"u\" kind=\"input\"><ssc:Real/>",
+            1,
+        )
+        .replace(
+            "</ssd:Enumerations>",
+            &format!("</ssd:Enumerations>\n  <ssd:Units>{units}</ssd:Units>"),
+        );
+    if suppress {
+        ssd.replace(
+            r#"endConnector="u"/>"#,
+            r#"endConnector="u" suppressUnitConversion="true"/>"#,
+        )
+    } else {
+        ssd
+    }
+}
+
+const SPEED_UNITS: &str = r#"<ssc:Unit name="km/h"><ssc:BaseUnit m="1" s="-1" factor="0.2777777777777778"/></ssc:Unit><ssc:Unit name="m/s"><ssc:BaseUnit m="1" s="-1"/></ssc:Unit><ssc:Unit name="N"><ssc:BaseUnit kg="1" m="1" s="-2"/></ssc:Unit>"#;
+
+fn column(h: &[String], rows: &[Vec<f64>], name: &str) -> Vec<f64> {
+    let i = h.iter().position(|c| c == name).unwrap();
+    rows.iter().map(|r| r[i]).collect()
+}
+
+#[test]
+fn a_km_per_h_to_m_per_s_connection_converts() {
+    let dir = tempfile::tempdir().unwrap();
+    build_cstepper(dir.path(), Variant::Good);
+    let ssd = dir.path().join("units.ssd");
+    // A's x is declared in km/h, B's u in m/s: B receives x / 3.6.
+    std::fs::write(&ssd, unit_chain("km/h", "m/s", SPEED_UNITS, false)).unwrap();
+    let (h, rows, _) = chain_run(dir.path(), &ssd, "gauss-seidel", "conv");
+    let (x, u) = (column(&h, &rows, "A.x"), column(&h, &rows, "B.u"));
+    for (x, u) in x.iter().zip(&u) {
+        // One multiplication by the factor 0.2777...8 (1/3.6 rounded): within 2 ulp of x / 3.6.
+        assert!(
+            (u - x / 3.6).abs() <= 4e-16 * x.abs(),
+            "u = {u}, x / 3.6 = {}",
+            x / 3.6
+        );
+    }
+    assert!(x.iter().any(|&v| v != 0.0), "x is not trivially zero");
+
+    // suppressUnitConversion: the value passes as is.
+    std::fs::write(&ssd, unit_chain("km/h", "m/s", SPEED_UNITS, true)).unwrap();
+    let (h, rows, _) = chain_run(dir.path(), &ssd, "gauss-seidel", "suppressed");
+    assert_eq!(column(&h, &rows, "A.x"), column(&h, &rows, "B.u"));
+}
+
+#[test]
+fn incompatible_units_are_refused_and_undefined_ones_warned() {
+    let dir = tempfile::tempdir().unwrap();
+    build_cstepper(dir.path(), Variant::Good);
+    let ssd = dir.path().join("units.ssd");
+    std::fs::write(&ssd, unit_chain("N", "m/s", SPEED_UNITS, false)).unwrap();
+    let out = dir.path().join("out");
+    let args = |ssd: &std::path::Path| {
+        railcosim(&[
+            "run",
+            p(ssd),
+            "--stop",
+            "0.2",
+            "--step",
+            "0.1",
+            "--out",
+            p(&out),
+        ])
+    };
+    let (ok, _, err) = args(&ssd);
+    assert!(!ok);
+    assert!(
+        err.contains("connection A.x -> B.u")
+            && err.contains("\"N\" and \"m/s\" are of different dimensions"),
+        "{err}"
+    );
+    // A unit the .ssd does not define: a warning naming it, no conversion.
+    std::fs::write(&ssd, unit_chain("mph", "m/s", SPEED_UNITS, false)).unwrap();
+    let (ok, _, err) = args(&ssd);
+    assert!(ok, "{err}");
+    assert!(
+        err.contains("unit \"mph\" is not defined in ssd:Units"),
+        "{err}"
+    );
+    let (h, rows) = read_csv(&out.join("results.csv"));
+    assert_eq!(column(&h, &rows, "A.x"), column(&h, &rows, "B.u"));
+}

@@ -100,3 +100,35 @@ fn every_bound_parameter_of_the_committed_systems_has_a_connector() {
         }
     }
 }
+
+#[test]
+fn every_unit_the_committed_systems_use_is_defined_in_ssd_units() {
+    // SSP 1.0: a connector's unit names a unit of the root ssd:Units.
+    let mut used = 0;
+    for file in ["stepper_chain.ssd", "strategy_d.ssd"] {
+        let s = open(file);
+        for c in &s.components {
+            for k in &c.connectors {
+                if let Some(u) = &k.unit {
+                    used += 1;
+                    assert!(
+                        s.unit(u).is_some(),
+                        "{file}: {}.{}: unit {u:?} is not in ssd:Units",
+                        c.name,
+                        k.name
+                    );
+                }
+            }
+        }
+    }
+    assert!(
+        used >= 20,
+        "strategy_d's connectors carry their units ({used})"
+    );
+    let s = open("strategy_d.ssd");
+    let n = s.unit("N").unwrap();
+    assert_eq!(
+        (n.exponents, n.factor, n.offset),
+        ([1, 1, -2, 0, 0, 0, 0, 0], 1.0, 0.0)
+    );
+}
