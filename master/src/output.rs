@@ -18,45 +18,15 @@ pub enum ColumnKind {
     Integer,
 }
 
-/// Appends a text that reads back as exactly `v`, with the shortest round-trip digits (Rust's
-/// `Display`, never an exponent); outside 1e-4 <= |v| < 1e15 the same digits with an exponent
-/// (`LowerExp`) when that is shorter (`1e-7`, `1e300`), as Python's `repr` switches to exponents
-/// only for very small and very large magnitudes. Inside that range the plain form is kept even
-/// where an exponent would save a few characters (`100000`, not `1e5`). NaN and infinities as
-/// `NaN`, `inf`, `-inf`.
+/// Appends `v` as the CSV writes it: [`model_description::number::write_shortest`] with
+/// Python's spelling of infinities (`inf`, `-inf`, `NaN`), so fmpy and numpy read it back.
 pub fn write_f64(out: &mut String, v: f64) {
-    if !v.is_finite() {
-        out.push_str(if v.is_nan() {
-            "NaN"
-        } else if v > 0.0 {
-            "inf"
-        } else {
-            "-inf"
-        });
-        return;
-    }
-    let start = out.len();
-    let _ = write!(out, "{v}");
-    let plain = out.len() - start;
-    // Exponents only for very small or very large magnitudes (see above).
-    let a = v.abs();
-    if a != 0.0 && !(1e-4..1e15).contains(&a) {
-        // Written behind the plain form and moved in place: no allocation once `out` has grown.
-        let _ = write!(out, "{v:e}");
-        let exp = out.len() - start - plain;
-        if exp < plain {
-            out.replace_range(start..start + plain, "");
-        } else {
-            out.truncate(start + plain);
-        }
-    }
+    model_description::number::write_shortest(out, v, model_description::number::NonFinite::Python)
 }
 
 /// `v` as [`write_f64`] writes it, for messages (`1e-300`, not 300 zeros).
 pub fn num(v: f64) -> String {
-    let mut s = String::new();
-    write_f64(&mut s, v);
-    s
+    model_description::number::shortest(v, model_description::number::NonFinite::Python)
 }
 
 /// A CSV header cell: always quoted, inner quotes doubled.

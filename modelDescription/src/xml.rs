@@ -90,13 +90,7 @@ fn b(v: bool) -> &'static str {
 
 /// Shortest round-trip text of a double (valid xs:double).
 fn num(v: f64) -> String {
-    if v == f64::INFINITY {
-        "INF".into()
-    } else if v == f64::NEG_INFINITY {
-        "-INF".into()
-    } else {
-        format!("{v}")
-    }
+    crate::number::shortest(v, crate::number::NonFinite::XsDouble)
 }
 
 struct El {
