@@ -20,7 +20,7 @@ fn info_lists_capabilities_and_variables() {
         k.contains("parameter") && k.contains("fixed") && k.contains("1/s") && k.contains("Real"),
         "{k}"
     );
-    assert!(out.contains("variables (20)"));
+    assert!(out.contains("variables (22)"));
 }
 
 #[test]
@@ -761,4 +761,28 @@ fn incompatible_units_are_refused_and_undefined_ones_warned() {
     );
     let (h, rows) = read_csv(&out.join("results.csv"));
     assert_eq!(column(&h, &rows, "A.x"), column(&h, &rows, "B.u"));
+}
+
+/// fmi2SetupExperiment gets DefaultExperiment.tolerance (as fmpy passes it) and the stop time.
+#[test]
+fn setup_experiment_passes_the_default_tolerance_and_the_stop_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = build_cstepper(dir.path(), Variant::Good);
+    let csv = dir.path().join("out.csv");
+    let (ok, _, err) = railcosim(&[
+        "simulate",
+        p(&fmu),
+        "--stop",
+        "0.5",
+        "--step",
+        "0.1",
+        "--outputs",
+        "setup.tolerance,setup.stop",
+        "--out",
+        p(&csv),
+    ]);
+    assert!(ok, "{err}");
+    let (h, rows) = read_csv(&csv);
+    assert_eq!(h, ["time", "setup.tolerance", "setup.stop"]);
+    assert_eq!((rows[0][1], rows[0][2]), (1e-6, 0.5));
 }

@@ -12,6 +12,7 @@
  * pointers, out-of-range statuses, a non-UTF-8 message and printf arguments. fmi2Terminate in
  * Initialization Mode is refused (fmi2Error, logged "fmi2Terminate in Initialization Mode") as the
  * Reference FMUs refuse it. rate = k is a tunable calculated parameter (not settable).
+ * setup.tolerance and setup.stop report what fmi2SetupExperiment received (-1: not defined).
  * Compile with -DOMIT_DOSTEP to leave out fmi2DoStep and fmi2CancelStep (missing-symbol test). */
 #include <math.h>
 #include <stdio.h>
@@ -24,7 +25,7 @@
 typedef struct {
     fmi2CallbackFunctions cb;
     char name[64];
-    double k, x0, u, x, fail_at, time, end_at, discard_at;
+    double k, x0, u, x, fail_at, time, end_at, discard_at, setup_tol, setup_stop;
     int steps, mode, enabled, initialized, entered, ended, odd_logs;
     char label[64];
 } M;
@@ -60,7 +61,11 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
 }
 void fmi2FreeInstance(fmi2Component c) { M *m = c; m->cb.freeMemory(m); }
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean td, fmi2Real tol, fmi2Real t0, fmi2Boolean sd, fmi2Real t1) {
-    ((M *)c)->time = t0; return fmi2OK;
+    M *m = c;
+    m->time = t0;
+    m->setup_tol = td ? tol : -1.0;
+    m->setup_stop = sd ? t1 : -1.0;
+    return fmi2OK;
 }
 fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
     M *m = c;
@@ -110,6 +115,8 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
         case 19: v[i] = m->end_at; break;
         case 20: v[i] = m->discard_at; break;
         case 22: v[i] = m->k; break;
+        case 23: v[i] = m->setup_tol; break;
+        case 24: v[i] = m->setup_stop; break;
         default: say(m, fmi2Error, "logStatusError", "no Real with value reference %g", vr[i]); return fmi2Error;
         }
     }

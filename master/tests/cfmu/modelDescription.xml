@@ -11,7 +11,7 @@
   <LogCategories>
     <Category name="logStatusError"/>
   </LogCategories>
-  <DefaultExperiment startTime="0" stopTime="1" stepSize="0.1"/>
+  <DefaultExperiment startTime="0" stopTime="1" tolerance="1e-6" stepSize="0.1"/>
   <ModelVariables>
     <ScalarVariable name="k" valueReference="1" causality="parameter" variability="fixed"><Real unit="1/s" start="1"/></ScalarVariable>
     <ScalarVariable name="x0" valueReference="2" causality="parameter" variability="fixed"><Real start="1"/></ScalarVariable>
@@ -33,6 +33,8 @@
     <ScalarVariable name="discard_at" valueReference="20" causality="parameter" variability="fixed"><Real start="-1"/></ScalarVariable>
     <ScalarVariable name="odd_logs" valueReference="21" causality="parameter" variability="fixed"><Integer start="0"/></ScalarVariable>
     <ScalarVariable name="rate" valueReference="22" causality="calculatedParameter" variability="tunable"><Real/></ScalarVariable>
+    <ScalarVariable name="setup.tolerance" valueReference="23" causality="calculatedParameter" variability="fixed"><Real/></ScalarVariable>
+    <ScalarVariable name="setup.stop" valueReference="24" causality="calculatedParameter" variability="fixed"><Real/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
