@@ -60,6 +60,8 @@ pub struct ComponentSpec {
 pub struct Link {
     pub from: (usize, String),
     pub to: (usize, String),
+    /// SSP unit conversion of a Real connection: the input gets `a * output + b`.
+    pub conversion: Option<(f64, f64)>,
 }
 
 /// What the CSV holds besides `time`.
@@ -165,11 +167,13 @@ struct Batch<T> {
     vals: Vec<T>,
 }
 
-/// Inputs fed from the bus: `vals[i] = bus[src[i]]`.
+/// Inputs fed from the bus: `vals[i] = bus[src[i]]`, then for each `(i, a, b)` of `convert`
+/// `vals[i] = a vals[i] + b` (SSP unit conversions; unconverted inputs are copied bit for bit).
 #[derive(Default)]
 struct Feed<T> {
     batch: Batch<T>,
     src: Vec<usize>,
+    convert: Vec<(usize, f64, f64)>,
 }
 
 impl<T: Copy> Feed<T> {
@@ -177,6 +181,15 @@ impl<T: Copy> Feed<T> {
     fn gather(&mut self, bus: &[T]) {
         for (v, &s) in self.batch.vals.iter_mut().zip(&self.src) {
             *v = bus[s];
+        }
+    }
+}
+
+impl Feed<f64> {
+    #[inline]
+    fn convert(&mut self) {
+        for &(i, a, b) in &self.convert {
+            self.batch.vals[i] = a * self.batch.vals[i] + b;
         }
     }
 }
@@ -224,6 +237,7 @@ impl Comp {
     #[inline]
     fn set_inputs(&mut self, bus: &Bus) -> Result<(), CallError> {
         self.in_real.gather(&bus.real);
+        self.in_real.convert();
         self.in_int.gather(&bus.int);
         self.in_bool.gather(&bus.boolean);
         self.inst
@@ -374,7 +388,7 @@ impl Engine {
         // Resolve connections: slots on the bus for each distinct source output.
         let mut sources: Vec<BTreeMap<(VarKind, u32), (String, usize)>> = vec![BTreeMap::new(); n];
         // Per component: (kind, input vr, (source component, source vr)).
-        type Feeds = Vec<Vec<(VarKind, u32, (usize, u32))>>;
+        type Feeds = Vec<Vec<(VarKind, u32, (usize, u32), Option<(f64, f64)>)>>;
         let mut fed: Feeds = vec![Vec::new(); n];
         let mut connected_inputs: Vec<Vec<u32>> = vec![Vec::new(); n];
         for l in &links {
@@ -412,7 +426,12 @@ impl Engine {
             sources[l.from.0]
                 .entry((kind, va.value_reference))
                 .or_insert((an.clone(), len));
-            fed[l.to.0].push((kind, vb.value_reference, (l.from.0, va.value_reference)));
+            fed[l.to.0].push((
+                kind,
+                vb.value_reference,
+                (l.from.0, va.value_reference),
+                l.conversion,
+            ));
             connected_inputs[l.to.0].push(vb.value_reference);
         }
 
@@ -515,7 +534,14 @@ impl Engine {
                 starts,
             } = spec;
             let mut inst = fmu.instantiate(&name, debug_logging)?;
-            inst.setup_experiment(None, start, Some(stop))?;
+            // The tolerance as fmpy passes it (DefaultExperiment.tolerance when declared), and the
+            // stop time, which the step plan never passes (see step_plan).
+            let tolerance = fmu
+                .description
+                .default_experiment
+                .as_ref()
+                .and_then(|d| d.tolerance);
+            inst.setup_experiment(tolerance, start, Some(stop))?;
             for (vn, value) in &starts {
                 let v = lookup(&fmu, &name, vn)?;
                 check_settable(v, &format!("component {name} ({})", fmu.file_name))
@@ -527,10 +553,13 @@ impl Engine {
             let mut in_real = Feed::<f64>::default();
             let mut in_int = Feed::<i32>::default();
             let mut in_bool = Feed::<i32>::default();
-            for &(kind, vr, (src_c, src_vr)) in &fed[ci] {
+            for &(kind, vr, (src_c, src_vr), conversion) in &fed[ci] {
                 let s = slot[&(src_c, kind, src_vr)];
                 match kind {
                     VarKind::Real => {
+                        if let Some((a, b)) = conversion {
+                            in_real.convert.push((in_real.batch.vrs.len(), a, b));
+                        }
                         in_real.batch.vrs.push(vr);
                         in_real.src.push(s);
                     }
@@ -714,17 +743,22 @@ impl Engine {
         Ok(())
     }
 
-    /// Runs every step, writes the CSV, terminates the FMUs; returns the summary.
+    /// Runs every step, writes the CSV, terminates the FMUs; returns the summary. An FMU that
+    /// ends the simulation (`fmi2Discard` with `fmi2Terminated`) ends the run there: a warning,
+    /// the row at its last successful time, the summary up to it.
     pub fn run(mut self) -> Result<Summary> {
         let result = self.run_steps();
         let sink = self.sink.take().expect("open sink");
         let written = sink.finish();
-        let (wall, cpu) = result?;
+        let (wall, cpu, end) = result?;
         written?;
         for c in &mut self.comps {
             c.inst.terminate()?;
         }
-        let simulated = self.steps as f64 * self.step;
+        let (steps, simulated) = match end {
+            Some((done, t_end)) => (done, t_end - self.start),
+            None => (self.steps, self.steps as f64 * self.step),
+        };
         let mut peaks: BTreeMap<String, BTreeMap<String, f64>> = BTreeMap::new();
         for c in &self.comps {
             for (key, &p) in c.yq_key.iter().zip(&c.yq_peak) {
@@ -748,14 +782,17 @@ impl Engine {
             } else {
                 None
             },
-            steps: self.steps,
+            steps,
             bodies: self.bodies,
             dofs: self.dofs,
             peak_yq: if peaks.is_empty() { None } else { Some(peaks) },
         })
     }
 
-    fn run_steps(&mut self) -> Result<(f64, f64)> {
+    /// Wall and CPU time of the steps, and `Some((steps completed, end time))` if an FMU
+    /// ended the simulation early.
+    #[allow(clippy::type_complexity)]
+    fn run_steps(&mut self) -> Result<(f64, f64, Option<(u64, f64)>)> {
         let show = self.progress && std::io::stderr().is_terminal();
         // Steps done, published every 64 steps for the progress thread (a relaxed store: the
         // loop itself never formats or allocates for the bar).
@@ -774,14 +811,28 @@ impl Engine {
             // Rounded to the clock's nanoseconds (the difference of two large sums carries noise).
             let cpu = ((crate::cputime::process_cpu_seconds() - cpu0) * 1e9).round() / 1e9;
             drop(stop_tx);
-            result.map(|()| (wall, cpu))
+            result.map(|end| (wall, cpu, end))
         })
     }
 
-    fn steps_loop(&mut self, done: &AtomicU64) -> Result<()> {
+    fn steps_loop(&mut self, done: &AtomicU64) -> Result<Option<(u64, f64)>> {
         let mut since_output = 0u64;
         for k in 0..self.steps {
-            self.step(k)?;
+            if let Err(e) = self.step(k) {
+                return match e.ended_at {
+                    Some(t_end) => {
+                        log::warn!(
+                            "FMU \"{}\" ({}) ended the simulation at t = {} s (fmi2DoStep returned fmi2Discard with fmi2Terminated; see its log above); the run ends there after {k} full step(s)",
+                            e.instance,
+                            e.fmu,
+                            num(t_end)
+                        );
+                        self.record(t_end)?;
+                        Ok(Some((k, t_end)))
+                    }
+                    None => Err(e.into()),
+                };
+            }
             since_output += 1;
             if since_output == self.output_every {
                 since_output = 0;
@@ -792,7 +843,7 @@ impl Engine {
                 done.store(k + 1, Ordering::Relaxed);
             }
         }
-        Ok(())
+        Ok(None)
     }
 }
 
@@ -950,10 +1001,15 @@ fn table_feed(md: &ModelDescription, t: &InputTable, fmu: &str) -> Result<TableF
         let v = md
             .variable(&col.name)
             .ok_or_else(|| anyhow!("{at}: {fmu} has no variable of that name"))?;
-        if v.causality != Causality::Input && v.variability != Variability::Tunable {
+        // FMI 2.0 (4.2.4) lets an importer set only inputs and tunable parameters between
+        // steps: anything else would fail at the first step, so it is refused here, up front.
+        let tunable_parameter =
+            v.causality == Causality::Parameter && v.variability == Variability::Tunable;
+        if v.causality != Causality::Input && !tunable_parameter {
             bail!(
-                "{at}: {fmu} declares it with causality {}, not input",
-                v.causality.as_str()
+                "{at}: {fmu} declares it with causality {} and variability {}; an input table may feed inputs and tunable parameters only",
+                v.causality.as_str(),
+                v.variability.as_str()
             );
         }
         let discrete =
