@@ -10,12 +10,7 @@ use std::process::Command;
 
 /// Files outside this task's area that are known to break the rule and are being cleaned on
 /// their own branches; each must be removed from this list once its fix is merged.
-const EXPECTED_TO_BE_FIXED: &[&str] = &[
-    // fmu-ltd engineer: "Source of every value:" names the design folder's train4 spec.
-    "fmu-ltd/resources/train4.toml",
-    // fmu-wagons engineer: cites the design folder's profiles README.
-    "fmu-wagons/data/manchester_benchmark.toml",
-];
+const EXPECTED_TO_BE_FIXED: &[&str] = &[];
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
