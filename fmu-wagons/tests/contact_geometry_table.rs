@@ -98,6 +98,40 @@ fn yaw_rows_interpolate_the_contact_lead() {
     );
 }
 
+#[test]
+fn default_table_spacing_keeps_the_approach_error_far_below_the_hertz_approach() {
+    // What the table step must deliver: the rigid pose (height z, roll) it interpolates sets
+    // every point's normal approach, so its error, |dz| + 0.75 m |d roll| (the roll's lever at
+    // the wheel), must be small against the static Hertz approach of a heavy-haul wheel (143 um
+    // at 32.5 t). Probes between the nodes over the tread range (+-4 mm, where the contact moves
+    // continuously) against direct solutions.
+    let g = manchester(SearchSettings::default());
+    let probes: Vec<f64> = (0..24).map(|k| -0.004 + (k as f64 + 0.37) / 3e3).collect();
+    let direct: Vec<WheelsetContact> = probes
+        .iter()
+        .map(|&y| g.solve(y, 0.0, 0.0).unwrap())
+        .collect();
+    let error = |dy: f64| {
+        let t = table(&g, 0.0048, dy, 0.0, 1);
+        probes
+            .iter()
+            .zip(&direct)
+            .map(|(y, d)| {
+                let l = t.lookup(*y, 0.0).unwrap();
+                (l.z - d.z).abs() + 0.75 * (l.roll - d.roll).abs()
+            })
+            .fold(0.0, f64::max)
+    };
+    let dy_default = TableSettings::default().dy;
+    let (e1, e4) = (error(dy_default), error(4.0 * dy_default));
+    eprintln!("approach error from the table: {e1:.2e} m at dy = 0.1 mm, {e4:.2e} m at 0.4 mm");
+    // 1 % of the static approach at the default step
+    assert!(e1 < 1.43e-6, "{e1}");
+    // and converging as dy^2 (linear interpolation of a smooth function): 4x the step gives
+    // well over 4x the error (16x ideally; the contact point's curvature changes make it less)
+    assert!(e4 > 4.0 * e1, "{e4} vs {e1}");
+}
+
 /// Convergence study behind the defaults (run: cargo test --release -p fmu-wagons --test
 /// contact_geometry_table -- --ignored --nocapture).
 #[test]
@@ -106,7 +140,7 @@ fn convergence_study() {
     // 1. sampling step of the gap search
     let reference = manchester(SearchSettings {
         wheel_step: 2.5e-5,
-        two_point_tolerance: 1e-4,
+        ..SearchSettings::default()
     });
     let ys: Vec<f64> = (0..=80)
         .map(|k| -0.008 + k as f64 * 2e-4 + 1.3e-5)
@@ -118,7 +152,7 @@ fn convergence_study() {
     for step in [8e-4, 4e-4, 2e-4, 1e-4] {
         let g = manchester(SearchSettings {
             wheel_step: step,
-            two_point_tolerance: 1e-4,
+            ..SearchSettings::default()
         });
         let mut max_y: f64 = 0.0;
         let mut max_roll: f64 = 0.0;

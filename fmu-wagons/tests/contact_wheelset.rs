@@ -325,3 +325,88 @@ fn settings_require_every_key_and_refuse_unknown_ones() {
         .to_string();
     assert!(e.contains("none.prw"), "{e}");
 }
+
+/// Height at which the wheelset carries the total vertical load `load` (N) at shift `y`, roll
+/// at the rigid pose's (secant iterations on Q(z), monotone); returns the forces.
+fn pressed_to_load(m: &WheelsetContactModel, y: f64, load: f64) -> WheelsetForces {
+    let c = m.table().lookup(y, 0.0).unwrap();
+    let q = |z: f64| {
+        let pose = WheelsetPose {
+            y,
+            z,
+            roll: c.roll,
+            yaw: 0.0,
+        };
+        let f = m.evaluate(&pose, &rolling(20.0), 0.0, f64::NAN).unwrap();
+        (f.force[2] - load, f)
+    };
+    let (mut z0, mut z1) = (c.z - 100e-6, c.z - 150e-6);
+    let (mut r0, _) = q(z0);
+    let (mut r1, mut f1) = q(z1);
+    for _ in 0..50 {
+        if r1.abs() < 1e-9 * load {
+            break;
+        }
+        let z2 = z1 - r1 * (z1 - z0) / (r1 - r0);
+        (z0, r0) = (z1, r1);
+        z1 = z2;
+        (r1, f1) = q(z1);
+    }
+    assert!(r1.abs() < 1e-6 * load, "y {y}: load residual {r1}");
+    f1
+}
+
+#[test]
+fn normal_forces_are_continuous_through_the_two_point_contact_under_constant_load() {
+    // The fixture's table (0.1 mm nodes, secondary points kept up to a 0.5 mm gap), yaw row only
+    let mut s = settings();
+    s.table.y_max = 0.008;
+    s.table.yaw_nodes = 1;
+    let m = WheelsetContactModel::new(&s, &common::crate_dir()).unwrap();
+    // a 32.5 t axle: 318.8 kN on the two wheels
+    let load = 32.5e3 * 9.81;
+    let mut prev: Option<WheelsetForces> = None;
+    let (mut worst, mut worst_y) = (0.0_f64, 0.0);
+    let mut two_point = 0;
+    for k in 0..=200 {
+        let y = 0.004 + 1e-5 * k as f64;
+        let f = pressed_to_load(&m, y, load);
+        if f.wheels[0].loaded_points == 2 {
+            two_point += 1;
+        }
+        if let Some(p) = prev {
+            for w in 0..2 {
+                let dq = (f.wheels[w].vertical - p.wheels[w].vertical).abs();
+                if dq > worst {
+                    (worst, worst_y) = (dq, y);
+                }
+            }
+        }
+        prev = Some(f);
+    }
+    eprintln!(
+        "largest change of a wheel's Q between 0.01 mm steps: {worst:.1} N at y = {worst_y}; \
+         {two_point} of 201 poses in two-point contact"
+    );
+    // the left wheel goes through two-point contact (tread and flange root) in this range
+    assert!(two_point > 10, "{two_point}");
+    // Continuity, two ways. (1) The loads are interpolated linearly between the 0.1 mm nodes of
+    // the table, so one 0.01 mm step moves at most a tenth of what a point carries at a node
+    // (<= the 159 kN wheel load): a point dropped, or taken from the nearest node, would move
+    // its whole load (~100 kN here) in one step.
+    let wheel_load = 0.5 * load;
+    assert!(
+        worst < 0.1 * wheel_load,
+        "jump of {worst} N at y = {worst_y}"
+    );
+    // (2) Where the change is largest (a second minimum being born or merging), half the step
+    // gives half the change (a jump would not shrink): within 10 % of proportional.
+    let q = |y: f64| pressed_to_load(&m, y, load).wheels.map(|w| w.vertical);
+    let (a, b, c) = (q(worst_y - 1e-5), q(worst_y - 5e-6), q(worst_y));
+    let full = (c[0] - a[0]).abs().max((c[1] - a[1]).abs());
+    let half = (b[0] - a[0]).abs().max((b[1] - a[1]).abs());
+    assert!(
+        (half / full - 0.5).abs() < 0.1,
+        "at y = {worst_y}: change {full} N over 0.01 mm, {half} N over 0.005 mm"
+    );
+}

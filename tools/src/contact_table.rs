@@ -73,6 +73,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let search = SearchSettings {
         wheel_step: args.wheel_step,
         two_point_tolerance: args.two_point_tolerance,
+        // the merge depth only raises the gap of shallow second points (the wheelset model's
+        // continuity); the table tool keeps the library's recommended value
+        ..SearchSettings::default()
     };
     let geometry = WheelsetGeometry::new(&wheel, &rail, dims, search)?;
     if !args.dy.is_finite() || args.dy <= 0.0 || !args.y_max.is_finite() || args.y_max <= 0.0 {

@@ -77,19 +77,28 @@ pub struct SearchSettings {
     /// Sampling step of the gap along the wheel profile before refinement (m).
     pub wheel_step: f64,
     /// A second local gap minimum within this of the contact counts as a second contact point
-    /// (m).
+    /// (m), kept with its gap; choose it above the largest normal approach plus the gap's change
+    /// over one table step, so that points appear and vanish unloaded.
     pub two_point_tolerance: f64,
+    /// Depth scale of a merging minimum (m): a second minimum whose depth below the rise that
+    /// separates it from the touching point, `d = rise - gap`, is below
+    /// `min(merge_depth, rise - gap_touching)` is merging into its neighbour's slope (it
+    /// vanishes when `d` reaches 0); its gap is raised toward `two_point_tolerance` by the
+    /// factor `1 - d / min(..)`, so that it unloads continuously before it vanishes. About the
+    /// normal approach: a rise lower than the approach is inside one elastic patch.
+    pub merge_depth: f64,
 }
 
 impl Default for SearchSettings {
     /// 0.2 mm sampling (the convergence study finds results unchanged to 1e-15 for 0.8 ... 0.1 mm
-    /// against 0.025 mm; gap minima on these profiles are several mm apart), 0.1 mm two-point tolerance (about the
-    /// Hertz approach of a heavy-haul wheel load, so a point this close is loaded in the elastic
-    /// model).
+    /// against 0.025 mm; gap minima on these profiles are several mm apart), 0.1 mm two-point
+    /// tolerance (about the Hertz approach of a heavy-haul wheel load; the wheelset model's data
+    /// use 0.5 mm), 0.05 mm merge depth.
     fn default() -> Self {
         Self {
             wheel_step: 2.0e-4,
             two_point_tolerance: 1.0e-4,
+            merge_depth: 5.0e-5,
         }
     }
 }
@@ -144,7 +153,8 @@ impl Side {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ContactPoint {
     /// Vertical gap at the rigid-contact pose (m): 0 for the touching point, > 0 (up to the
-    /// two-point tolerance) for a second point.
+    /// two-point tolerance) for a second point; a second point merging into its neighbour's
+    /// slope has it raised (see [`SearchSettings::merge_depth`]).
     pub gap: f64,
     /// Longitudinal position relative to the wheelset centre (m); nonzero with yaw.
     pub x: f64,
@@ -363,6 +373,7 @@ impl WheelsetGeometry {
         }
         check_positive("wheel_step", settings.wheel_step)?;
         check_positive("two_point_tolerance", settings.two_point_tolerance)?;
+        check_positive("merge_depth", settings.merge_depth)?;
         let perr = |p: &Profile, message: String| GeometryError::Profile {
             file: p.source.clone(),
             message,
@@ -789,8 +800,15 @@ impl WheelsetGeometry {
                     continue;
                 }
                 let bump = self.max_gap_between(side, &pose, buf[0].s_wheel, cand.s_wheel);
-                if bump - cand.gap > 0.01 * self.settings.two_point_tolerance {
+                let depth = bump - cand.gap;
+                if depth > 0.01 * self.settings.two_point_tolerance {
+                    // a shallow minimum is merging: raise its gap toward the tolerance
+                    let tol = self.settings.two_point_tolerance;
+                    let scale = self.settings.merge_depth.min(bump - g0);
+                    let f = (depth / scale).clamp(0.0, 1.0);
+                    let rel = cand.gap - g0;
                     chosen[1] = *cand;
+                    chosen[1].gap = g0 + rel + (tol - rel).max(0.0) * (1.0 - f);
                     count = 2;
                     break;
                 }
