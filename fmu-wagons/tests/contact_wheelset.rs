@@ -71,9 +71,13 @@ fn centred_wheelset_pressed_down_carries_the_hertz_load() {
         let wheel = &f.wheels[w];
         let p = c.wheel(side).primary();
         let (sd, cd) = p.contact_angle.sin_cos();
+        // the local lateral curvature (0.38 1/m) is below half the width curvature here
+        // (0.99 / 2): the ellipse takes the floor, B = B_w / 2
+        let b_local = 0.5 * (p.wheel_lateral_curvature + p.rail_lateral_curvature);
+        assert!(b_local < 0.5 * p.width_curvature, "{p:?}");
         let curv = RelativeCurvatures::new(
             0.5 * (p.wheel_rolling_curvature + p.rail_rolling_curvature),
-            0.5 * (p.wheel_lateral_curvature + p.rail_lateral_curvature),
+            0.5 * p.width_curvature,
         )
         .unwrap();
         let hertz = HertzShape::solve(curv, es).unwrap().at_penetration(dz * cd);
@@ -409,4 +413,45 @@ fn normal_forces_are_continuous_through_the_two_point_contact_under_constant_loa
         (half / full - 0.5).abs() < 0.1,
         "at y = {worst_y}: change {full} N over 0.01 mm, {half} N over 0.005 mm"
     );
+}
+
+#[test]
+fn every_pose_inside_the_flange_climb_limit_evaluates() {
+    // No error inside a step for a physically reachable pose: a grid of shifts up to the
+    // flange-climb limit and yaws over the table's range, pressed 150 um below the rigid pose,
+    // with the lateral curvature of every loaded point positive (local or from the width).
+    let (m, _) = model();
+    let mut loaded = 0;
+    for i in 0..=46 {
+        let y = -0.023 + i as f64 * 1e-3;
+        for yaw in [-0.04, -0.025, 0.0, 0.013, 0.04] {
+            let c = match m.table().lookup(y, yaw) {
+                Ok(c) => c,
+                Err(e) => {
+                    // only the flange climb beyond ~20 mm may refuse
+                    assert!(y.abs() > 0.019, "y {y} yaw {yaw}: {e}");
+                    continue;
+                }
+            };
+            let pose = WheelsetPose {
+                y,
+                z: c.z - 150e-6,
+                roll: c.roll,
+                yaw,
+            };
+            let f = m
+                .evaluate(&pose, &rolling(20.0), 0.0, f64::NAN)
+                .unwrap_or_else(|e| panic!("y {y} yaw {yaw}: {e}"));
+            for (side, w) in [(Side::Left, 0), (Side::Right, 1)] {
+                for (k, p) in c.wheel(side).points().iter().enumerate() {
+                    if f.wheels[w].points[k].normal_force > 0.0 {
+                        loaded += 1;
+                        let b = fmu_wagons::contact::wheelset::lateral_relative_curvature(p);
+                        assert!(b > 0.0 && b.is_finite(), "y {y} yaw {yaw}: {p:?}");
+                    }
+                }
+            }
+        }
+    }
+    assert!(loaded > 300, "{loaded}");
 }

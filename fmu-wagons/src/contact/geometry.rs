@@ -87,6 +87,9 @@ pub struct SearchSettings {
     /// factor `1 - d / min(..)`, so that it unloads continuously before it vanishes. About the
     /// normal approach: a rise lower than the approach is inside one elastic patch.
     pub merge_depth: f64,
+    /// Depth at which each point's gap-function width is measured (m), for
+    /// [`ContactPoint::width_curvature`]: about the normal approach of the loaded wheel.
+    pub width_depth: f64,
 }
 
 impl Default for SearchSettings {
@@ -99,6 +102,7 @@ impl Default for SearchSettings {
             wheel_step: 2.0e-4,
             two_point_tolerance: 1.0e-4,
             merge_depth: 5.0e-5,
+            width_depth: 1.0e-4,
         }
     }
 }
@@ -180,6 +184,16 @@ pub struct ContactPoint {
     pub rail_lateral_curvature: f64,
     /// Curvature of the rail in the rolling direction, 1/m (0 on straight track).
     pub rail_rolling_curvature: f64,
+    /// Relative lateral curvature of the parabola as wide as the gap function around the point
+    /// (1/m, > 0): `B_w = h cos^2(delta) / w^2` with `w` the mean of the lateral distances (along
+    /// the wheel profile, each side) at which the vertical gap has risen by `h / cos(delta)`
+    /// (the normal separation `h` = [`SearchSettings::width_depth`]); a side whose gap stops
+    /// rising first (a ridge toward a neighbouring minimum) is left out, unless both do (then
+    /// the longer distance to a ridge). Where the profiles are conformal (the local relative
+    /// curvature is zero or negative, as at the S1002 flange root on the UIC60 gauge corner)
+    /// it gives the contact ellipse its width; on a Hertzian point it is close to the local
+    /// relative curvature.
+    pub width_curvature: f64,
 }
 
 /// Contact points of one wheel: `count` (1 or 2) valid entries of `points`, ordered by the wheel
@@ -374,6 +388,7 @@ impl WheelsetGeometry {
         check_positive("wheel_step", settings.wheel_step)?;
         check_positive("two_point_tolerance", settings.two_point_tolerance)?;
         check_positive("merge_depth", settings.merge_depth)?;
+        check_positive("width_depth", settings.width_depth)?;
         let perr = |p: &Profile, message: String| GeometryError::Profile {
             file: p.source.clone(),
             message,
@@ -791,6 +806,8 @@ impl WheelsetGeometry {
             // points within the two-point tolerance that are separated from the contact by a
             // rise of the gap (not one wide conformal minimum)
             let mut chosen = [buf[0]; 2];
+            // the gap each point reports (raised for a merging second point)
+            let mut raised = [buf[0].gap; 2];
             let mut count = 1;
             for cand in buf.iter().take(n).skip(1) {
                 if cand.gap - g0 > self.settings.two_point_tolerance {
@@ -808,25 +825,29 @@ impl WheelsetGeometry {
                     let f = (depth / scale).clamp(0.0, 1.0);
                     let rel = cand.gap - g0;
                     chosen[1] = *cand;
-                    chosen[1].gap = g0 + rel + (tol - rel).max(0.0) * (1.0 - f);
+                    raised[1] = g0 + rel + (tol - rel).max(0.0) * (1.0 - f);
                     count = 2;
                     break;
                 }
             }
             if count == 2 && chosen[1].s_wheel > chosen[0].s_wheel {
                 chosen.swap(0, 1);
+                raised.swap(0, 1);
             }
-            let wheel = WheelContact {
+            let mut wheel = WheelContact {
                 count,
                 points: [
-                    self.contact_point(&chosen[0], height),
+                    self.contact_point(side, &pose, &chosen[0], height),
                     if count == 2 {
-                        self.contact_point(&chosen[1], height)
+                        self.contact_point(side, &pose, &chosen[1], height)
                     } else {
                         ContactPoint::default()
                     },
                 ],
             };
+            for (p, g) in wheel.points.iter_mut().zip(raised).take(count) {
+                p.gap = g + height;
+            }
             match side {
                 Side::Left => out.left = wheel,
                 Side::Right => out.right = wheel,
@@ -849,11 +870,55 @@ impl WheelsetGeometry {
         max
     }
 
-    fn contact_point(&self, g: &GapPoint, height: f64) -> ContactPoint {
+    /// [`ContactPoint::width_curvature`] of a gap minimum `g`.
+    fn width_curvature(&self, side: Side, pose: &Pose, g: &GapPoint) -> f64 {
+        let step = 0.5 * self.settings.wheel_step;
+        let (_, cd) = (-g.rail.dv).atan().sin_cos();
+        let depth = self.settings.width_depth / cd;
+        // 25 mm each side at most (wider than any contact patch)
+        let max_steps = (0.025 / step).ceil() as usize;
+        // per side: (half-width, whether the depth was reached)
+        let mut sides = [(0.0, false); 2];
+        for (k, dir) in [-1.0, 1.0].into_iter().enumerate() {
+            let (mut prev_d, mut prev_g) = (0.0, 0.0);
+            let mut side_width = (max_steps as f64 * step, true);
+            for i in 1..=max_steps {
+                let d = i as f64 * step;
+                let Some(gp) = self.gap_at_s(side, pose, g.s_wheel + dir * d) else {
+                    side_width = (prev_d, false);
+                    break;
+                };
+                let rise = gp.gap - g.gap;
+                if rise >= depth {
+                    side_width = (prev_d + (depth - prev_g) / (rise - prev_g) * step, true);
+                    break;
+                }
+                if rise < prev_g {
+                    // a ridge toward another minimum (which carries that side) or the end
+                    side_width = (prev_d, false);
+                    break;
+                }
+                (prev_d, prev_g) = (d, rise);
+            }
+            sides[k] = (side_width.0.max(step), side_width.1);
+        }
+        // the sides that reach the depth; a side cut short by a ridge would make a minimum
+        // about to merge look arbitrarily narrow
+        let w = match (sides[0], sides[1]) {
+            ((a, true), (b, true)) => 0.5 * (a + b),
+            ((a, true), (_, false)) => a,
+            ((_, false), (b, true)) => b,
+            ((a, false), (b, false)) => a.max(b),
+        };
+        self.settings.width_depth * cd * cd / (w * w)
+    }
+
+    fn contact_point(&self, side: Side, pose: &Pose, g: &GapPoint, height: f64) -> ContactPoint {
         let w = g.wheel;
         let r = g.rail;
         let wheel_slope_norm = (1.0 + w.dv * w.dv).sqrt();
         ContactPoint {
+            width_curvature: self.width_curvature(side, pose, g),
             gap: g.gap + height,
             x: g.p[0],
             y: g.p[1],
@@ -1496,6 +1561,7 @@ impl ContactPoint {
         self.wheel_rolling_curvature += w * p.wheel_rolling_curvature;
         self.rail_lateral_curvature += w * p.rail_lateral_curvature;
         self.rail_rolling_curvature += w * p.rail_rolling_curvature;
+        self.width_curvature += w * p.width_curvature;
         self
     }
 }

@@ -10,7 +10,9 @@
 //!    contact points with their gaps); outside the table, or at the flange-climb limit, an error;
 //! 2. each point's normal approach at the wheelset's own height and roll
 //!    ([`WheelsetContact::normal_approach`]);
-//! 3. Hertz at each point with a positive approach: normal force and ellipse;
+//! 3. Hertz at each point with a positive approach: normal force and ellipse (the lateral
+//!    curvature bounded below by the gap function's width, [`lateral_relative_curvature`]:
+//!    conformal points never fail);
 //! 4. creepages at the led contact point, Polach or FASTSIM, the spin speed from the axle-torque
 //!    balance warm-started from the last step ([`solve_spin_speed_near`]);
 //! 5. resultants in the track axes: the total force, its moment about the wheelset centre, and
@@ -418,7 +420,7 @@ impl WheelsetContactModel {
                 }
                 let curv = RelativeCurvatures::new(
                     0.5 * (p.wheel_rolling_curvature + p.rail_rolling_curvature),
-                    0.5 * (p.wheel_lateral_curvature + p.rail_lateral_curvature),
+                    lateral_relative_curvature(p),
                 )?;
                 let h = self
                     .hertz
@@ -518,6 +520,18 @@ impl WheelsetContactModel {
             },
         })
     }
+}
+
+/// The lateral relative curvature the Hertz ellipse of a point uses (1/m): the local one,
+/// `(k_wheel + k_rail) / 2`, but at least half the point's width curvature,
+/// `max(B_local, B_w / 2)` ([`super::geometry::ContactPoint::width_curvature`]). A parabola of
+/// curvature `B_w / 2` gives a Hertz half-width equal to the half-width of the band where the
+/// undeformed profiles overlap at the reference depth, so the ellipse is never wider than that
+/// band: this bounds the nearly flat points (the tread near the taping line) and replaces a
+/// zero or negative local curvature (conformal contact, e.g. the flange root on the gauge
+/// corner) with the gap function's own width, continuously.
+pub fn lateral_relative_curvature(p: &super::geometry::ContactPoint) -> f64 {
+    (0.5 * (p.wheel_lateral_curvature + p.rail_lateral_curvature)).max(0.5 * p.width_curvature)
 }
 
 fn cross(u: [f64; 3], v: [f64; 3]) -> [f64; 3] {
