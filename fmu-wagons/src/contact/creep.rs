@@ -1345,7 +1345,24 @@ fn solve_spin_impl(
         // Secant iterations from the guess (the residual is smooth and decreasing in Ω, nearly
         // linear in adhesion); accepted when the step is below the tolerance with a decreasing
         // secant slope, otherwise a bracket is grown from the guess for Brent.
+        // Also accepted: a torque residual below 1e-10 of the adhesion torque scale mu N r (the
+        // adhesion slope dR/dOmega ~ G c^2 C11 r^2 / V makes that an Omega error of ~1e-12
+        // relative; saturated, the forces hardly depend on Omega): a warm start then stops
+        // after one or two secant steps.
+        let torque_tol = 1e-10
+            * model.friction
+            * points
+                .iter()
+                .map(|p| p.normal_force * p.rolling_radius)
+                .sum::<f64>();
         let (mut w0, mut r0) = (g, residual(g, out));
+        if r0.abs() <= torque_tol {
+            return Ok(SpinSolution {
+                spin_speed: g,
+                residual: r0,
+                evaluations,
+            });
+        }
         let mut w1 = g + if r0 > 0.0 {
             1e-7 * scale
         } else {
@@ -1361,7 +1378,7 @@ fn solve_spin_impl(
             (w0, r0) = (w1, r1);
             w1 = w2;
             r1 = residual(w1, out); // leaves `out` at w1
-            if (w1 - w0).abs() <= tol && r1.is_finite() {
+            if ((w1 - w0).abs() <= tol || r1.abs() <= torque_tol) && r1.is_finite() {
                 return Ok(SpinSolution {
                     spin_speed: w1,
                     residual: r1,

@@ -194,6 +194,18 @@ pub struct ContactPoint {
     /// it gives the contact ellipse its width; on a Hertzian point it is close to the local
     /// relative curvature.
     pub width_curvature: f64,
+    /// The point in the wheelset's terms at this rigid pose (for the creep forces, tabulated so
+    /// that the step loop needs no trigonometry): position along the axle (m, left +), ...
+    pub axle_lateral_position: f64,
+    /// ... circle angle of the point ahead of the wheel's lowest point (rad, the lead), ...
+    pub lead_angle: f64,
+    /// ... and contact angle from the axle in the point's meridian plane (rad); see
+    /// `creep::ContactPointKinematics::from_geometry`.
+    pub axle_contact_angle: f64,
+    /// Normal-contact shape at this point, filled by the owner of the table
+    /// ([`ContactTable::set_normal_shapes`], e.g. Hertz's `[a, b, approach]` at unit load and
+    /// the Hertz constant); zero from the geometry itself.
+    pub normal_shape: [f64; 4],
 }
 
 /// Contact points of one wheel: `count` (1 or 2) valid entries of `points`, ordered by the wheel
@@ -834,6 +846,15 @@ impl WheelsetGeometry {
                 chosen.swap(0, 1);
                 raised.swap(0, 1);
             }
+            let wside = match side {
+                Side::Left => super::creep::WheelSide::Left,
+                Side::Right => super::creep::WheelSide::Right,
+            };
+            let attitude = super::creep::WheelsetMotion {
+                yaw,
+                roll,
+                ..Default::default()
+            };
             let mut wheel = WheelContact {
                 count,
                 points: [
@@ -847,6 +868,9 @@ impl WheelsetGeometry {
             };
             for (p, g) in wheel.points.iter_mut().zip(raised).take(count) {
                 p.gap = g + height;
+                let offset = [p.x, p.y - y, p.z - height];
+                (p.axle_lateral_position, p.lead_angle, p.axle_contact_angle) =
+                    super::creep::wheel_point_angles(wside, &attitude, offset, p.contact_angle);
             }
             match side {
                 Side::Left => out.left = wheel,
@@ -931,6 +955,8 @@ impl WheelsetGeometry {
             wheel_rolling_curvature: 1.0 / (g.radius * wheel_slope_norm),
             rail_lateral_curvature: ProfileCurve::curvature(&r),
             rail_rolling_curvature: 0.0,
+            // filled by `assemble` (needs the height) and by the table's owner
+            ..ContactPoint::default()
         }
     }
 }
@@ -1334,6 +1360,31 @@ impl ContactTable {
         (self.climb[j], self.climbs[j])
     }
 
+    /// Fills [`ContactPoint::normal_shape`] of every solved node point with `shape(side,
+    /// point)` (e.g. the Hertz solution at unit load), so that the step loop interpolates it
+    /// instead of solving it; stops at the first error.
+    pub fn set_normal_shapes<E>(
+        &mut self,
+        mut shape: impl FnMut(Side, &ContactPoint) -> Result<[f64; 4], E>,
+    ) -> Result<(), E> {
+        for j in 0..self.settings.yaw_nodes {
+            let [first, last] = self.computed[j];
+            for i in first..=last {
+                let node = &mut self.nodes[j * self.ny + i];
+                for side in [Side::Left, Side::Right] {
+                    let wheel = match side {
+                        Side::Left => &mut node.left,
+                        Side::Right => &mut node.right,
+                    };
+                    for k in 0..wheel.count {
+                        wheel.points[k].normal_shape = shape(side, &wheel.points[k])?;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// The gap a point absent at a corner node counts as in the interpolation (m).
     pub fn max_gap(&self) -> f64 {
         self.max_gap
@@ -1562,6 +1613,12 @@ impl ContactPoint {
         self.rail_lateral_curvature += w * p.rail_lateral_curvature;
         self.rail_rolling_curvature += w * p.rail_rolling_curvature;
         self.width_curvature += w * p.width_curvature;
+        self.axle_lateral_position += w * p.axle_lateral_position;
+        self.lead_angle += w * p.lead_angle;
+        self.axle_contact_angle += w * p.axle_contact_angle;
+        for k in 0..4 {
+            self.normal_shape[k] += w * p.normal_shape[k];
+        }
         self
     }
 }

@@ -2,7 +2,7 @@
 //!
 //! [`WheelsetContactModel::new`] builds everything once from [`ContactSettings`] (the `[contact]`
 //! section of the wagon data file): the profiles and the [`ContactTable`] over lateral shift and
-//! yaw, the [`HertzTable`], the [`CreepModel`] (Kalker's table at the material's Poisson ratio,
+//! yaw with Hertz's solution at unit load on every node point, the [`CreepModel`] (Kalker's table at the material's Poisson ratio,
 //! G, friction, V_min, the creep law). [`WheelsetContactModel::evaluate`] then gives the rail
 //! forces on the wheelset at its own pose, without allocating:
 //!
@@ -10,7 +10,8 @@
 //!    contact points with their gaps); outside the table, or at the flange-climb limit, an error;
 //! 2. each point's normal approach at the wheelset's own height and roll
 //!    ([`WheelsetContact::normal_approach`]);
-//! 3. Hertz at each point with a positive approach: normal force and ellipse (the lateral
+//! 3. Hertz at each point with a positive approach, from the interpolated unit-load solution:
+//!    normal force and ellipse (the lateral
 //!    curvature bounded below by the gap function's width, [`lateral_relative_curvature`]:
 //!    conformal points never fail);
 //! 4. creepages at the led contact point, Polach or FASTSIM, the spin speed from the axle-torque
@@ -30,27 +31,16 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use super::creep::{
-    check_motion, resultant_in_track, rotate_to_track, solve_spin_speed_near, wheel_point_angles,
-    ContactMaterial, ContactPointKinematics, CreepError, CreepForces, CreepLaw, CreepModel,
-    Creepages, KalkerTable, PointForces, WheelSide, WheelsetMotion, MAX_POINTS,
+    check_motion, resultant_in_track, rotate_to_track, solve_spin_speed_near, ContactMaterial,
+    ContactPointKinematics, CreepError, CreepForces, CreepLaw, CreepModel, Creepages, KalkerTable,
+    PointForces, WheelSide, WheelsetMotion, MAX_POINTS,
 };
 use super::geometry::{
     ContactTable, GeometryError, LookupError, SearchSettings, Side, TableSettings, TrackWheelset,
     WheelsetContact, WheelsetGeometry,
 };
-use super::hertz::{ContactModulus, HertzError, HertzTable, RelativeCurvatures};
+use super::hertz::{ContactModulus, HertzError, HertzShape, RelativeCurvatures};
 use super::profile::{read_profile, ProfileError};
-
-/// Settings of the Hertz start-up table ([`HertzTable::new`]).
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct HertzTableSettings {
-    /// Largest tabulated ratio of the relative curvatures (larger / smaller), > 1; beyond it the
-    /// exact solver is used. E.g. 1e4.
-    pub max_ratio: f64,
-    /// Uniform intervals in ln(ratio), >= 2. E.g. 256 (interpolation to about 1e-9).
-    pub intervals: usize,
-}
 
 /// The creep-force law and its parameters.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
@@ -96,8 +86,6 @@ pub struct ContactSettings {
     pub search: SearchSettings,
     /// Contact table range and resolution.
     pub table: TableSettings,
-    /// Hertz start-up table.
-    pub hertz: HertzTableSettings,
 }
 
 impl ContactSettings {
@@ -266,8 +254,6 @@ pub struct WheelsetForces {
 #[derive(Debug, Clone)]
 pub struct WheelsetContactModel {
     table: ContactTable,
-    hertz: HertzTable,
-    modulus: ContactModulus,
     creep: CreepModel,
     nominal_radius: f64,
 }
@@ -282,7 +268,7 @@ fn join(base: &Path, p: &Path) -> PathBuf {
 
 impl WheelsetContactModel {
     /// Reads the profiles and Kalker's table (paths relative to `base_dir`), checks every value
-    /// and tabulates the contact geometry and Hertz's solution.
+    /// and tabulates the contact geometry with Hertz's solution at each node point.
     pub fn new(settings: &ContactSettings, base_dir: &Path) -> Result<Self, ContactError> {
         let origin = "[contact]";
         let bad = |key: &str, message: String| ContactError::Settings {
@@ -321,18 +307,25 @@ impl WheelsetContactModel {
         // the flange can hold no lateral force once its contact angle is below atan(mu)
         // (Nadal's limit reaches 0 there): the flange-climb limit of the table
         let climb_angle = settings.material.friction.atan();
-        let table = ContactTable::build_with_climb(&geometry, settings.table, climb_angle)?;
-        let hertz = HertzTable::new(settings.hertz.max_ratio, settings.hertz.intervals)?;
+        let mut table = ContactTable::build_with_climb(&geometry, settings.table, climb_angle)?;
         let modulus = ContactModulus::identical(
             settings.material.young_modulus,
             settings.material.poisson_ratio,
         )?;
+        // Hertz's solution at unit load on every node point (exact root, start-up only): the
+        // step loop interpolates it with the geometry
+        table.set_normal_shapes(|_, p| {
+            let curv = RelativeCurvatures::new(
+                0.5 * (p.wheel_rolling_curvature + p.rail_rolling_curvature),
+                lateral_relative_curvature(p),
+            )?;
+            let h = HertzShape::solve(curv, modulus)?;
+            Ok::<_, HertzError>([h.a_unit, h.b_unit, h.approach_unit, h.stiffness])
+        })?;
         let kalker = KalkerTable::load(&join(base_dir, &settings.kalker_table))?;
         let creep = CreepModel::new(&settings.material, &kalker, law)?;
         Ok(Self {
             table,
-            hertz,
-            modulus,
             creep,
             nominal_radius: settings.track.nominal_radius,
         })
@@ -377,12 +370,6 @@ impl WheelsetContactModel {
         };
         check_motion(&motion)?;
         let c = self.lookup(pose.y, pose.yaw)?;
-        // attitude of the rigid contact pose, for the wheel-fixed angles of each point
-        let rigid = WheelsetMotion {
-            yaw: c.yaw,
-            roll: c.roll,
-            ..Default::default()
-        };
         let mut out = WheelsetForces::default();
         let mut kin = [ContactPointKinematics {
             side: WheelSide::Left,
@@ -418,23 +405,20 @@ impl WheelsetContactModel {
                 if approach <= 0.0 {
                     continue;
                 }
-                let curv = RelativeCurvatures::new(
-                    0.5 * (p.wheel_rolling_curvature + p.rail_rolling_curvature),
-                    lateral_relative_curvature(p),
-                )?;
-                let h = self
-                    .hertz
-                    .solve(curv, self.modulus)?
-                    .at_penetration(approach);
-                let offset = [p.x, p.y - c.y, p.z - c.z];
-                let (lateral_position, lead_angle, contact_angle) =
-                    wheel_point_angles(wside, &rigid, offset, p.contact_angle);
+                let [a_unit, b_unit, approach_unit, stiffness] = p.normal_shape;
+                let h = HertzShape {
+                    a_unit,
+                    b_unit,
+                    approach_unit,
+                    stiffness,
+                }
+                .at_penetration(approach);
                 kin[n_loaded] = ContactPointKinematics {
                     side: wside,
-                    lateral_position,
+                    lateral_position: p.axle_lateral_position,
                     rolling_radius: p.rolling_radius,
-                    contact_angle,
-                    lead_angle,
+                    contact_angle: p.axle_contact_angle,
+                    lead_angle: p.lead_angle,
                     semi_axes: [h.a, h.b],
                     normal_force: h.normal_force,
                 };
