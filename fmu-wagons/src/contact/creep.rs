@@ -586,44 +586,92 @@ pub fn polach(
     shear_modulus: f64,
     friction: f64,
 ) -> CreepForces {
-    if !patch.active() {
-        return CreepForces::default();
+    PolachPoint::new(patch, c, shear_modulus, friction).forces(cr)
+}
+
+/// [`polach`] at one contact patch with the creepage-independent factors computed once (the
+/// spin balance evaluates the same patch at several spin speeds).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PolachPoint {
+    active: bool,
+    a: f64,
+    c11: f64,
+    c22: f64,
+    mu_n: f64,
+    /// `π G a b / (4 μN)`: ε per unit of `C_jj s_C`
+    eps_factor: f64,
+    /// `8 G b sqrt(ab) C23 / (3 k_s μN)`: ε_M per unit of `s_C`
+    eps_m_factor: f64,
+    /// `(9/16) a μN k_s`
+    spin_factor: f64,
+}
+
+impl PolachPoint {
+    /// The factors of patch `patch` with Kalker's coefficients `c`, G `shear_modulus` (Pa) and
+    /// μ `friction`.
+    pub fn new(
+        patch: &ContactPatch,
+        c: &KalkerCoefficients,
+        shear_modulus: f64,
+        friction: f64,
+    ) -> Self {
+        if !patch.active() {
+            return Self::default();
+        }
+        let (a, b) = (patch.a, patch.b);
+        let mu_n = friction * patch.normal_force;
+        let g = shear_modulus;
+        let ks = 1.0 + 6.3 * (1.0 - (-a / b).exp());
+        Self {
+            active: true,
+            a,
+            c11: c.c11,
+            c22: c.c22,
+            mu_n,
+            eps_factor: PI * g * a * b / (4.0 * mu_n),
+            eps_m_factor: 8.0 * g * b * (a * b).sqrt() * c.c23 / (3.0 * ks * mu_n),
+            spin_factor: 9.0 / 16.0 * a * mu_n * ks,
+        }
     }
-    let (a, b) = (patch.a, patch.b);
-    let (sx, sy, phi) = (cr.longitudinal, cr.lateral, cr.spin);
-    let sy_spin = sy + phi * a;
-    let sy_c = if sy_spin.abs() > sy.abs() {
-        sy_spin
-    } else {
-        sy
-    };
-    let s_c = (sx * sx + sy_c * sy_c).sqrt();
-    if s_c == 0.0 {
-        return CreepForces::default();
-    }
-    let s = (sx * sx + sy * sy).sqrt();
-    let c_jj = if s > 0.0 {
-        let (u, v) = (c.c11 * sx, c.c22 * sy);
-        (u * u + v * v).sqrt() / s
-    } else {
-        c.c22
-    };
-    let mu_n = friction * patch.normal_force;
-    let g = shear_modulus;
-    let eps = PI * g * a * b * c_jj * s_c / (4.0 * mu_n);
-    let f = 2.0 * mu_n / PI * (eps / (1.0 + eps * eps) + eps.atan());
-    let ks = 1.0 + 6.3 * (1.0 - (-a / b).exp());
-    let eps_m = 8.0 * g * b * (a * b).sqrt() * c.c23 * s_c / (3.0 * ks * mu_n);
-    let e2 = eps_m * eps_m;
-    let d = (e2 - 1.0) / (e2 + 1.0);
-    let one_minus_d2 = 4.0 * e2 / ((e2 + 1.0) * (e2 + 1.0));
-    let km = eps_m * (d * d * d / 3.0 - d * d / 2.0 + 1.0 / 6.0)
-        - one_minus_d2 * one_minus_d2.sqrt() / 3.0;
-    let fy_spin = 9.0 / 16.0 * a * mu_n * km * ks * phi / s_c;
-    CreepForces {
-        fx: -f * sx / s_c,
-        fy: -f * sy / s_c + fy_spin,
-        mz: 0.0,
+
+    /// Creep forces at creepages `cr`.
+    #[inline]
+    pub fn forces(&self, cr: &Creepages) -> CreepForces {
+        if !self.active {
+            return CreepForces::default();
+        }
+        let (sx, sy, phi) = (cr.longitudinal, cr.lateral, cr.spin);
+        let sy_spin = sy + phi * self.a;
+        let sy_c = if sy_spin.abs() > sy.abs() {
+            sy_spin
+        } else {
+            sy
+        };
+        let s_c = (sx * sx + sy_c * sy_c).sqrt();
+        if s_c == 0.0 {
+            return CreepForces::default();
+        }
+        let s = (sx * sx + sy * sy).sqrt();
+        let c_jj = if s > 0.0 {
+            let (u, v) = (self.c11 * sx, self.c22 * sy);
+            (u * u + v * v).sqrt() / s
+        } else {
+            self.c22
+        };
+        let eps = self.eps_factor * c_jj * s_c;
+        let f = 2.0 * self.mu_n / PI * (eps / (1.0 + eps * eps) + eps.atan());
+        let eps_m = self.eps_m_factor * s_c;
+        let e2 = eps_m * eps_m;
+        let d = (e2 - 1.0) / (e2 + 1.0);
+        let one_minus_d2 = 4.0 * e2 / ((e2 + 1.0) * (e2 + 1.0));
+        let km = eps_m * (d * d * d / 3.0 - d * d / 2.0 + 1.0 / 6.0)
+            - one_minus_d2 * one_minus_d2.sqrt() / 3.0;
+        let fy_spin = self.spin_factor * km * phi / s_c;
+        CreepForces {
+            fx: -f * sx / s_c,
+            fy: -f * sy / s_c + fy_spin,
+            mz: 0.0,
+        }
     }
 }
 
@@ -1281,6 +1329,8 @@ fn solve_spin_impl(
         normal_force: 0.0,
     }; MAX_POINTS];
     let mut n_y = [0.0; MAX_POINTS];
+    let mut prepared = [PolachPoint::default(); MAX_POINTS];
+    let is_polach = model.law == CreepLaw::Polach;
     let (mut w_lo, mut w_hi) = (f64::INFINITY, f64::NEG_INFINITY);
     let mut any_load = false;
     for (i, p) in points.iter().enumerate() {
@@ -1289,6 +1339,10 @@ fn solve_spin_impl(
         slope[i] = s0;
         patch[i] = p.patch();
         coef[i] = model.kalker.coefficients(patch[i].a, patch[i].b);
+        if is_polach {
+            prepared[i] =
+                PolachPoint::new(&patch[i], &coef[i], model.shear_modulus, model.friction);
+        }
         n_y[i] = p.frame_in_wheelset().n[1];
         // Pure rolling at this point: ξx = 0.
         let w = -b0.longitudinal / s0.longitudinal;
@@ -1306,7 +1360,11 @@ fn solve_spin_impl(
                 lateral: base[i].lateral + w * slope[i].lateral,
                 spin: base[i].spin + w * slope[i].spin,
             };
-            let f = model.forces_with(&patch[i], &cr, &coef[i]);
+            let f = if is_polach {
+                prepared[i].forces(&cr)
+            } else {
+                model.forces_with(&patch[i], &cr, &coef[i])
+            };
             let t = -points[i].rolling_radius * f.fx + f.mz * n_y[i];
             out[i] = PointForces {
                 creepages: cr,

@@ -1511,6 +1511,10 @@ impl ContactTable {
         let mut clusters = [Cluster::default(); MAX_CLUSTERS];
         let mut n = 0;
         for (ci, (node, w)) in corners.iter().enumerate() {
+            if *w == 0.0 {
+                // contributes nothing (its own points would be dropped below)
+                continue;
+            }
             let bit = 1u8 << ci;
             for p in node.wheel(side).points() {
                 // the nearest cluster within `jump` that has no point of this corner yet
@@ -1534,38 +1538,45 @@ impl ContactTable {
                     None => continue,
                 };
                 let c = &mut clusters[k];
-                c.sum = c.sum.add_scaled(p, *w);
+                c.sum.accumulate(p, *w);
                 c.weight += w;
                 c.corners |= bit;
             }
         }
         // the interpolated points: mean over the corners holding them, the gap with max_gap at
         // the others; drop those without weight (present only at zero-weight corners)
-        let mut pts = [ContactPoint::default(); MAX_CLUSTERS];
-        let mut m = 0;
-        for c in &clusters[..n] {
+        // keep the two smallest gaps (a third point would need three minima within max_gap)
+        let gap_of = |c: &Cluster| c.sum.gap + (1.0 - c.weight).max(0.0) * self.max_gap;
+        let (mut first, mut second): (Option<usize>, Option<usize>) = (None, None);
+        for (k, c) in clusters[..n].iter().enumerate() {
             if c.weight <= 0.0 {
                 continue;
             }
-            let mut p = ContactPoint::default().add_scaled(&c.sum, 1.0 / c.weight);
-            p.gap = c.sum.gap + (1.0 - c.weight).max(0.0) * self.max_gap;
-            pts[m] = p;
-            m += 1;
+            let g = gap_of(c);
+            if first.is_none_or(|f| g < gap_of(&clusters[f])) {
+                second = first;
+                first = Some(k);
+            } else if second.is_none_or(|f| g < gap_of(&clusters[f])) {
+                second = Some(k);
+            }
         }
-        // keep the two smallest gaps (a third point would need three minima within max_gap)
-        pts[..m].sort_by(|a, b| a.gap.total_cmp(&b.gap));
-        let count = m.min(2);
-        let mut wheel = WheelContact {
-            count,
-            points: [
-                pts[0],
-                if count == 2 {
-                    pts[1]
-                } else {
-                    ContactPoint::default()
-                },
-            ],
+        let point = |k: usize| {
+            let c = &clusters[k];
+            let mut p = c.sum;
+            p.scale(1.0 / c.weight);
+            p.gap = gap_of(c);
+            p
         };
+        let mut wheel = WheelContact::default();
+        if let Some(f) = first {
+            wheel.points[0] = point(f);
+            wheel.count = 1;
+        }
+        if let Some(f) = second {
+            wheel.points[1] = point(f);
+            wheel.count = 2;
+        }
+        let count = wheel.count;
         if count == 2 && wheel.points[1].s_wheel > wheel.points[0].s_wheel {
             wheel.points.swap(0, 1);
         }
@@ -1599,6 +1610,16 @@ fn climb_bisection(
 }
 
 impl ContactPoint {
+    /// `self += w p`, field by field.
+    fn accumulate(&mut self, p: &ContactPoint, w: f64) {
+        *self = std::mem::take(self).add_scaled(p, w);
+    }
+
+    /// `self *= f`, field by field.
+    fn scale(&mut self, f: f64) {
+        *self = ContactPoint::default().add_scaled(self, f);
+    }
+
     fn add_scaled(mut self, p: &ContactPoint, w: f64) -> Self {
         self.gap += w * p.gap;
         self.x += w * p.x;
