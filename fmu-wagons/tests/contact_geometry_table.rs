@@ -127,6 +127,13 @@ fn default_table_spacing_keeps_the_approach_error_far_below_the_hertz_approach()
     eprintln!("approach error from the table: {e1:.2e} m at dy = 0.1 mm, {e4:.2e} m at 0.4 mm");
     // 1 % of the static approach at the default step
     assert!(e1 < 1.43e-6, "{e1}");
+    // a yaw-0 table covers yaw 0 only: using it at another yaw would drop the lead silently
+    let t = table(&g, 0.0048, 4e-4, 0.0, 1);
+    assert!(t.lookup(0.001, 0.0).is_ok());
+    assert!(matches!(
+        t.lookup(0.001, 1e-3),
+        Err(LookupError::OutsideTable { name: "yaw", .. })
+    ));
     // and converging as dy^2 (linear interpolation of a smooth function): 4x the step gives
     // well over 4x the error (16x ideally; the contact point's curvature changes make it less)
     assert!(e4 > 4.0 * e1, "{e4} vs {e1}");

@@ -1084,7 +1084,8 @@ pub struct TableSettings {
     pub y_max: f64,
     /// Lateral step (m).
     pub dy: f64,
-    /// Yaw angles from -yaw_max to +yaw_max (rad); with `yaw_nodes = 1` only yaw 0 is tabulated.
+    /// Yaw angles from -yaw_max to +yaw_max (rad); with `yaw_nodes = 1` only yaw 0 is tabulated
+    /// (and looked up: another yaw is outside the table).
     pub yaw_max: f64,
     /// Number of yaw nodes (odd, >= 1).
     pub yaw_nodes: usize,
@@ -1402,13 +1403,15 @@ impl ContactTable {
                 return Err(LookupError::NotFinite { name, value });
             }
         }
-        let yaw_limit = s.yaw_max * (1.0 + 1e-12);
-        if yaw.abs() > yaw_limit || (s.yaw_nodes == 1 && s.yaw_max == 0.0 && yaw != 0.0) {
+        // a table of the yaw-0 row only covers yaw 0 (using it at another yaw would drop the
+        // lead silently)
+        let yaw_max = if s.yaw_nodes > 1 { s.yaw_max } else { 0.0 };
+        if yaw.abs() > yaw_max * (1.0 + 1e-12) {
             return Err(LookupError::OutsideTable {
                 name: "yaw",
                 value: yaw,
-                min: -s.yaw_max,
-                max: s.yaw_max,
+                min: -yaw_max,
+                max: yaw_max,
             });
         }
         let (j0, wyaw, nyaw) = if s.yaw_nodes > 1 {
