@@ -241,6 +241,20 @@ impl WheelContact {
     }
 }
 
+/// A wheelset's height and roll change from a rigid contact pose
+/// ([`WheelsetContact::pose_change`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseChange {
+    /// The roll axis (the yawed x axis), track frame.
+    axis: [f64; 3],
+    /// sin of the roll change.
+    sin: f64,
+    /// 1 - cos of the roll change.
+    one_minus_cos: f64,
+    /// Height change (m).
+    dz: f64,
+}
+
 /// The rigid contact geometry of the wheelset at one lateral shift and yaw.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct WheelsetContact {
@@ -276,14 +290,30 @@ impl WheelsetContact {
     /// surface shape: the neglected curvature term is about `kappa d^2` for a displacement `d`
     /// (1 um for d = 0.1 mm on a flange's 100 1/m).
     pub fn normal_approach(&self, side: Side, point: &ContactPoint, z: f64, roll: f64) -> f64 {
+        self.approach_after(side, point, &self.pose_change(z, roll))
+    }
+
+    /// The change from this rigid pose to height `z` and roll `roll`, for
+    /// [`Self::approach_after`] (the trigonometry of the pose once for all points).
+    pub fn pose_change(&self, z: f64, roll: f64) -> PoseChange {
+        let (sp, cp) = self.yaw.sin_cos();
+        let (sa, ca) = (roll - self.roll).sin_cos();
+        PoseChange {
+            axis: [cp, sp, 0.0],
+            sin: sa,
+            one_minus_cos: 1.0 - ca,
+            dz: z - self.z,
+        }
+    }
+
+    /// [`Self::normal_approach`] with the pose change computed once.
+    pub fn approach_after(&self, side: Side, point: &ContactPoint, change: &PoseChange) -> f64 {
         let sigma = side.sigma();
         let (sd, cd) = point.contact_angle.sin_cos();
         let n = [0.0, -sigma * sd, cd];
         let rho = [point.x, point.y - self.y, point.z - self.z];
-        let (sp, cp) = self.yaw.sin_cos();
-        let u = [cp, sp, 0.0];
+        let u = change.axis;
         // Rodrigues: Rot(u, a) rho - rho = sin a (u x rho) + (1 - cos a) u x (u x rho)
-        let (sa, ca) = (roll - self.roll).sin_cos();
         let uxr = [
             u[1] * rho[2] - u[2] * rho[1],
             u[2] * rho[0] - u[0] * rho[2],
@@ -296,9 +326,9 @@ impl WheelsetContact {
         ];
         let mut dp = [0.0; 3];
         for k in 0..3 {
-            dp[k] = sa * uxr[k] + (1.0 - ca) * uxuxr[k];
+            dp[k] = change.sin * uxr[k] + change.one_minus_cos * uxuxr[k];
         }
-        dp[2] += z - self.z;
+        dp[2] += change.dz;
         -(point.gap * cd + dp[1] * n[1] + dp[2] * n[2])
     }
 

@@ -31,9 +31,9 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use super::creep::{
-    check_motion, resultant_in_track, rotate_to_track, solve_spin_speed_near, ContactMaterial,
-    ContactPointKinematics, CreepError, CreepForces, CreepLaw, CreepModel, Creepages, KalkerTable,
-    PointForces, WheelSide, WheelsetMotion, MAX_POINTS,
+    check_motion, solve_spin_speed_near, ContactMaterial, ContactPointKinematics, CreepError,
+    CreepForces, CreepLaw, CreepModel, Creepages, KalkerTable, PointForces, WheelSide,
+    WheelsetMotion, MAX_POINTS,
 };
 use super::geometry::{
     ContactTable, GeometryError, LookupError, SearchSettings, Side, TableSettings, TrackWheelset,
@@ -383,6 +383,7 @@ impl WheelsetContactModel {
         // (wheel index, point index) of each loaded point
         let mut owner = [(0usize, 0usize); MAX_POINTS];
         let mut n_loaded = 0;
+        let change = c.pose_change(pose.z, pose.roll);
         for (w, side) in [Side::Left, Side::Right].into_iter().enumerate() {
             let wheel = c.wheel(side);
             let wside = match side {
@@ -391,7 +392,7 @@ impl WheelsetContactModel {
             };
             out.wheels[w].count = wheel.count;
             for (k, p) in wheel.points().iter().enumerate() {
-                let approach = c.normal_approach(side, p, pose.z, pose.roll);
+                let approach = c.approach_after(side, p, &change);
                 let slot = &mut out.wheels[w].points[k];
                 slot.approach = approach;
                 slot.gap = p.gap;
@@ -447,10 +448,26 @@ impl WheelsetContactModel {
             &mut pf[..n_loaded],
         )?;
         out.spin_speed = sol.spin_speed;
+        // wheelset axes -> track axes, R = Rz(yaw) Rx(roll), its trigonometry once
+        let (sp, cp) = pose.yaw.sin_cos();
+        let (sr, cr) = pose.roll.sin_cos();
+        let to_track = |v: [f64; 3]| {
+            let w = [v[0], cr * v[1] - sr * v[2], sr * v[1] + cr * v[2]];
+            [cp * w[0] - sp * w[1], sp * w[0] + cp * w[1], w[2]]
+        };
         for i in 0..n_loaded {
             let (w, k) = owner[i];
-            let (force, spin_moment) = resultant_in_track(&kin[i], &motion, &pf[i].forces);
-            let position = rotate_to_track(&motion, kin[i].position_in_wheelset());
+            // N n + fx t1 + fy t2 and the spin moment mz n (as `resultant_in_track`)
+            let fr = kin[i].frame_in_wheelset();
+            let (q, cf) = (kin[i].normal_force, pf[i].forces);
+            let mut fw = [0.0; 3];
+            for j in 0..3 {
+                fw[j] = q * fr.n[j] + cf.fx * fr.t1[j] + cf.fy * fr.t2[j];
+            }
+            let force = to_track(fw);
+            let n = to_track(fr.n);
+            let spin_moment = [cf.mz * n[0], cf.mz * n[1], cf.mz * n[2]];
+            let position = to_track(kin[i].position_in_wheelset());
             let m = cross(position, force);
             for j in 0..3 {
                 out.force[j] += force[j];
