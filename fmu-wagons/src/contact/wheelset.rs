@@ -460,10 +460,8 @@ impl WheelsetContactModel {
             // N n + fx t1 + fy t2 and the spin moment mz n (as `resultant_in_track`)
             let fr = kin[i].frame_in_wheelset();
             let (q, cf) = (kin[i].normal_force, pf[i].forces);
-            let mut fw = [0.0; 3];
-            for j in 0..3 {
-                fw[j] = q * fr.n[j] + cf.fx * fr.t1[j] + cf.fy * fr.t2[j];
-            }
+            let fw: [f64; 3] =
+                std::array::from_fn(|j| q * fr.n[j] + cf.fx * fr.t1[j] + cf.fy * fr.t2[j]);
             let force = to_track(fw);
             let n = to_track(fr.n);
             let spin_moment = [cf.mz * n[0], cf.mz * n[1], cf.mz * n[2]];
