@@ -1099,35 +1099,62 @@ pub fn creepage_affine(
     motion: &WheelsetMotion,
     v_min: f64,
 ) -> (Creepages, Creepages) {
-    let v_ref = reference_speed(motion, v_min);
-    let f = point.frame_in_wheelset();
-    let v = rotate_to_wheelset(
-        motion,
-        [
-            motion.forward_speed,
-            motion.lateral_velocity,
-            motion.vertical_velocity,
-        ],
-    );
-    let (sr, cr) = motion.roll.sin_cos();
-    // ω in wheelset axes without the spin: roll rate about x', yaw rate about track z.
-    let omega0 = [motion.roll_rate, motion.yaw_rate * sr, motion.yaw_rate * cr];
-    let rho = point.position_in_wheelset();
-    let wr = cross(omega0, rho);
-    let slip0 = [v[0] + wr[0], v[1] + wr[1], v[2] + wr[2]];
-    // d(slip)/dΩ = e_y × ρ = (ρz, 0, -ρx)
-    let dslip = [rho[2], 0.0, -rho[0]];
-    let base = Creepages {
-        longitudinal: dot(slip0, f.t1) / v_ref,
-        lateral: dot(slip0, f.t2) / v_ref,
-        spin: dot(omega0, f.n) / v_ref,
-    };
-    let slope = Creepages {
-        longitudinal: dot(dslip, f.t1) / v_ref,
-        lateral: dot(dslip, f.t2) / v_ref,
-        spin: f.n[1] / v_ref,
-    };
-    (base, slope)
+    let m = MotionInWheelset::new(motion, v_min);
+    m.creepage_affine(point, &point.frame_in_wheelset())
+}
+
+/// The wheelset motion in its own axes, shared by all its contact points: the centre's
+/// velocity, ω without the spin, and the reference speed.
+struct MotionInWheelset {
+    v: V3,
+    omega0: V3,
+    v_ref: f64,
+}
+
+impl MotionInWheelset {
+    fn new(motion: &WheelsetMotion, v_min: f64) -> Self {
+        let v = rotate_to_wheelset(
+            motion,
+            [
+                motion.forward_speed,
+                motion.lateral_velocity,
+                motion.vertical_velocity,
+            ],
+        );
+        let (sr, cr) = motion.roll.sin_cos();
+        // ω in wheelset axes without the spin: roll rate about x', yaw rate about track z.
+        let omega0 = [motion.roll_rate, motion.yaw_rate * sr, motion.yaw_rate * cr];
+        Self {
+            v,
+            omega0,
+            v_ref: reference_speed(motion, v_min),
+        }
+    }
+
+    /// [`creepage_affine`] at a point with its contact frame `f` (wheelset axes).
+    fn creepage_affine(
+        &self,
+        point: &ContactPointKinematics,
+        f: &ContactFrame,
+    ) -> (Creepages, Creepages) {
+        let (v, omega0, v_ref) = (self.v, self.omega0, self.v_ref);
+        let rho = point.position_in_wheelset();
+        let wr = cross(omega0, rho);
+        let slip0 = [v[0] + wr[0], v[1] + wr[1], v[2] + wr[2]];
+        // d(slip)/dΩ = e_y × ρ = (ρz, 0, -ρx)
+        let dslip = [rho[2], 0.0, -rho[0]];
+        let base = Creepages {
+            longitudinal: dot(slip0, f.t1) / v_ref,
+            lateral: dot(slip0, f.t2) / v_ref,
+            spin: dot(omega0, f.n) / v_ref,
+        };
+        let slope = Creepages {
+            longitudinal: dot(dslip, f.t1) / v_ref,
+            lateral: dot(dslip, f.t2) / v_ref,
+            spin: f.n[1] / v_ref,
+        };
+        (base, slope)
+    }
 }
 
 /// Result at one contact point.
@@ -1333,8 +1360,10 @@ fn solve_spin_impl(
     let is_polach = model.law == CreepLaw::Polach;
     let (mut w_lo, mut w_hi) = (f64::INFINITY, f64::NEG_INFINITY);
     let mut any_load = false;
+    let motion_w = MotionInWheelset::new(motion, model.v_min);
     for (i, p) in points.iter().enumerate() {
-        let (b0, s0) = creepage_affine(p, motion, model.v_min);
+        let frame = p.frame_in_wheelset();
+        let (b0, s0) = motion_w.creepage_affine(p, &frame);
         base[i] = b0;
         slope[i] = s0;
         patch[i] = p.patch();
@@ -1343,7 +1372,7 @@ fn solve_spin_impl(
             prepared[i] =
                 PolachPoint::new(&patch[i], &coef[i], model.shear_modulus, model.friction);
         }
-        n_y[i] = p.frame_in_wheelset().n[1];
+        n_y[i] = frame.n[1];
         // Pure rolling at this point: ξx = 0.
         let w = -b0.longitudinal / s0.longitudinal;
         w_lo = w_lo.min(w);
