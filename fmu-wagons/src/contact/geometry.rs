@@ -1427,6 +1427,21 @@ impl ContactTable {
     /// or beyond the flange-climb limit (interpolated linearly between the yaw rows), an error:
     /// never a clamped value.
     pub fn lookup(&self, y: f64, yaw: f64) -> Result<WheelsetContact, LookupError> {
+        self.lookup_impl::<false>(y, yaw)
+    }
+
+    /// As [`Self::lookup`], interpolating only what the wheelset model's step loop reads of each
+    /// point (`gap`, `x`, `y`, `z`, `s_wheel`, `contact_angle`, `rolling_radius`, the
+    /// wheelset-frame angles and `normal_shape`); the other point fields are 0.
+    pub(crate) fn lookup_lean(&self, y: f64, yaw: f64) -> Result<WheelsetContact, LookupError> {
+        self.lookup_impl::<true>(y, yaw)
+    }
+
+    fn lookup_impl<const LEAN: bool>(
+        &self,
+        y: f64,
+        yaw: f64,
+    ) -> Result<WheelsetContact, LookupError> {
         let s = &self.settings;
         for (name, value) in [("y", y), ("yaw", yaw)] {
             if !value.is_finite() {
@@ -1528,7 +1543,7 @@ impl ContactTable {
         out.roll = corners.iter().map(|(n, w)| n.roll * w).sum();
         out.z = corners.iter().map(|(n, w)| n.z * w).sum();
         for side in [Side::Left, Side::Right] {
-            let wheel = self.interpolate_wheel(side, corners);
+            let wheel = self.interpolate_wheel::<LEAN>(side, corners);
             match side {
                 Side::Left => out.left = wheel,
                 Side::Right => out.right = wheel,
@@ -1538,7 +1553,11 @@ impl ContactTable {
     }
 
     /// One wheel's points from the corner nodes (see [`Self::lookup`]).
-    fn interpolate_wheel(&self, side: Side, corners: &[(&WheelsetContact, f64)]) -> WheelContact {
+    fn interpolate_wheel<const LEAN: bool>(
+        &self,
+        side: Side,
+        corners: &[(&WheelsetContact, f64)],
+    ) -> WheelContact {
         const MAX_CLUSTERS: usize = 4;
         let jump = self.settings.jump;
         let mut clusters = [Cluster::default(); MAX_CLUSTERS];
@@ -1571,7 +1590,11 @@ impl ContactTable {
                     None => continue,
                 };
                 let c = &mut clusters[k];
-                c.sum.accumulate(p, *w);
+                if LEAN {
+                    c.sum.accumulate_lean(p, *w);
+                } else {
+                    c.sum.accumulate(p, *w);
+                }
                 c.weight += w;
                 c.corners |= bit;
             }
@@ -1596,7 +1619,12 @@ impl ContactTable {
         let point = |k: usize| {
             let c = &clusters[k];
             let mut p = c.sum;
-            p.scale(1.0 / c.weight);
+            if LEAN {
+                p = ContactPoint::default();
+                p.accumulate_lean(&c.sum, 1.0 / c.weight);
+            } else {
+                p.scale(1.0 / c.weight);
+            }
             p.gap = gap_of(c);
             p
         };
@@ -1646,6 +1674,23 @@ impl ContactPoint {
     /// `self += w p`, field by field.
     fn accumulate(&mut self, p: &ContactPoint, w: f64) {
         *self = std::mem::take(self).add_scaled(p, w);
+    }
+
+    /// `self += w p` for the fields of [`ContactTable::lookup_lean`].
+    fn accumulate_lean(&mut self, p: &ContactPoint, w: f64) {
+        self.gap += w * p.gap;
+        self.x += w * p.x;
+        self.y += w * p.y;
+        self.z += w * p.z;
+        self.s_wheel += w * p.s_wheel;
+        self.contact_angle += w * p.contact_angle;
+        self.rolling_radius += w * p.rolling_radius;
+        self.axle_lateral_position += w * p.axle_lateral_position;
+        self.lead_angle += w * p.lead_angle;
+        self.axle_contact_angle += w * p.axle_contact_angle;
+        for k in 0..4 {
+            self.normal_shape[k] += w * p.normal_shape[k];
+        }
     }
 
     /// `self *= f`, field by field.

@@ -489,7 +489,7 @@ impl WheelsetContactModel {
     /// The rigid contact geometry at (y, yaw): the table's errors with the pose's names.
     fn lookup(&self, y: f64, yaw: f64) -> Result<WheelsetContact, ContactError> {
         let name = |n: &'static str| if n == "y" { "pose.y" } else { "pose.yaw" };
-        self.table.lookup(y, yaw).map_err(|e| match e {
+        self.table.lookup_lean(y, yaw).map_err(|e| match e {
             LookupError::NotFinite { name: n, value } => ContactError::NotFinite {
                 name: name(n),
                 value,
