@@ -2,7 +2,7 @@
 //!
 //! [`WheelsetContactModel::new`] builds everything once from [`ContactSettings`] (the `[contact]`
 //! section of the wagon data file): the profiles and the [`ContactTable`] over lateral shift and
-//! yaw, the [`HertzTable`], the [`CreepModel`] (Kalker's table at the material's Poisson ratio,
+//! yaw with Hertz's solution at unit load on every node point, the [`CreepModel`] (Kalker's table at the material's Poisson ratio,
 //! G, friction, V_min, the creep law). [`WheelsetContactModel::evaluate`] then gives the rail
 //! forces on the wheelset at its own pose, without allocating:
 //!
@@ -10,7 +10,10 @@
 //!    contact points with their gaps); outside the table, or at the flange-climb limit, an error;
 //! 2. each point's normal approach at the wheelset's own height and roll
 //!    ([`WheelsetContact::normal_approach`]);
-//! 3. Hertz at each point with a positive approach: normal force and ellipse;
+//! 3. Hertz at each point with a positive approach, from the interpolated unit-load solution:
+//!    normal force and ellipse (the lateral
+//!    curvature bounded below by the gap function's width, [`lateral_relative_curvature`]:
+//!    conformal points never fail);
 //! 4. creepages at the led contact point, Polach or FASTSIM, the spin speed from the axle-torque
 //!    balance warm-started from the last step ([`solve_spin_speed_near`]);
 //! 5. resultants in the track axes: the total force, its moment about the wheelset centre, and
@@ -28,27 +31,16 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use super::creep::{
-    check_motion, resultant_in_track, rotate_to_track, solve_spin_speed_near, wheel_point_angles,
-    ContactMaterial, ContactPointKinematics, CreepError, CreepForces, CreepLaw, CreepModel,
-    Creepages, KalkerTable, PointForces, WheelSide, WheelsetMotion, MAX_POINTS,
+    check_motion, solve_spin_speed_near, ContactMaterial, ContactPointKinematics, CreepError,
+    CreepForces, CreepLaw, CreepModel, Creepages, KalkerTable, PointForces, WheelSide,
+    WheelsetMotion, MAX_POINTS,
 };
 use super::geometry::{
     ContactTable, GeometryError, LookupError, SearchSettings, Side, TableSettings, TrackWheelset,
     WheelsetContact, WheelsetGeometry,
 };
-use super::hertz::{ContactModulus, HertzError, HertzTable, RelativeCurvatures};
+use super::hertz::{ContactModulus, HertzError, HertzShape, RelativeCurvatures};
 use super::profile::{read_profile, ProfileError};
-
-/// Settings of the Hertz start-up table ([`HertzTable::new`]).
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct HertzTableSettings {
-    /// Largest tabulated ratio of the relative curvatures (larger / smaller), > 1; beyond it the
-    /// exact solver is used. E.g. 1e4.
-    pub max_ratio: f64,
-    /// Uniform intervals in ln(ratio), >= 2. E.g. 256 (interpolation to about 1e-9).
-    pub intervals: usize,
-}
 
 /// The creep-force law and its parameters.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
@@ -94,8 +86,6 @@ pub struct ContactSettings {
     pub search: SearchSettings,
     /// Contact table range and resolution.
     pub table: TableSettings,
-    /// Hertz start-up table.
-    pub hertz: HertzTableSettings,
 }
 
 impl ContactSettings {
@@ -264,8 +254,6 @@ pub struct WheelsetForces {
 #[derive(Debug, Clone)]
 pub struct WheelsetContactModel {
     table: ContactTable,
-    hertz: HertzTable,
-    modulus: ContactModulus,
     creep: CreepModel,
     nominal_radius: f64,
 }
@@ -280,7 +268,7 @@ fn join(base: &Path, p: &Path) -> PathBuf {
 
 impl WheelsetContactModel {
     /// Reads the profiles and Kalker's table (paths relative to `base_dir`), checks every value
-    /// and tabulates the contact geometry and Hertz's solution.
+    /// and tabulates the contact geometry with Hertz's solution at each node point.
     pub fn new(settings: &ContactSettings, base_dir: &Path) -> Result<Self, ContactError> {
         let origin = "[contact]";
         let bad = |key: &str, message: String| ContactError::Settings {
@@ -319,18 +307,25 @@ impl WheelsetContactModel {
         // the flange can hold no lateral force once its contact angle is below atan(mu)
         // (Nadal's limit reaches 0 there): the flange-climb limit of the table
         let climb_angle = settings.material.friction.atan();
-        let table = ContactTable::build_with_climb(&geometry, settings.table, climb_angle)?;
-        let hertz = HertzTable::new(settings.hertz.max_ratio, settings.hertz.intervals)?;
+        let mut table = ContactTable::build_with_climb(&geometry, settings.table, climb_angle)?;
         let modulus = ContactModulus::identical(
             settings.material.young_modulus,
             settings.material.poisson_ratio,
         )?;
+        // Hertz's solution at unit load on every node point (exact root, start-up only): the
+        // step loop interpolates it with the geometry
+        table.set_normal_shapes(|_, p| {
+            let curv = RelativeCurvatures::new(
+                0.5 * (p.wheel_rolling_curvature + p.rail_rolling_curvature),
+                lateral_relative_curvature(p),
+            )?;
+            let h = HertzShape::solve(curv, modulus)?;
+            Ok::<_, HertzError>([h.a_unit, h.b_unit, h.approach_unit, h.stiffness])
+        })?;
         let kalker = KalkerTable::load(&join(base_dir, &settings.kalker_table))?;
         let creep = CreepModel::new(&settings.material, &kalker, law)?;
         Ok(Self {
             table,
-            hertz,
-            modulus,
             creep,
             nominal_radius: settings.track.nominal_radius,
         })
@@ -375,12 +370,6 @@ impl WheelsetContactModel {
         };
         check_motion(&motion)?;
         let c = self.lookup(pose.y, pose.yaw)?;
-        // attitude of the rigid contact pose, for the wheel-fixed angles of each point
-        let rigid = WheelsetMotion {
-            yaw: c.yaw,
-            roll: c.roll,
-            ..Default::default()
-        };
         let mut out = WheelsetForces::default();
         let mut kin = [ContactPointKinematics {
             side: WheelSide::Left,
@@ -394,6 +383,7 @@ impl WheelsetContactModel {
         // (wheel index, point index) of each loaded point
         let mut owner = [(0usize, 0usize); MAX_POINTS];
         let mut n_loaded = 0;
+        let change = c.pose_change(pose.z, pose.roll);
         for (w, side) in [Side::Left, Side::Right].into_iter().enumerate() {
             let wheel = c.wheel(side);
             let wside = match side {
@@ -402,7 +392,7 @@ impl WheelsetContactModel {
             };
             out.wheels[w].count = wheel.count;
             for (k, p) in wheel.points().iter().enumerate() {
-                let approach = c.normal_approach(side, p, pose.z, pose.roll);
+                let approach = c.approach_after(side, p, &change);
                 let slot = &mut out.wheels[w].points[k];
                 slot.approach = approach;
                 slot.gap = p.gap;
@@ -416,23 +406,20 @@ impl WheelsetContactModel {
                 if approach <= 0.0 {
                     continue;
                 }
-                let curv = RelativeCurvatures::new(
-                    0.5 * (p.wheel_rolling_curvature + p.rail_rolling_curvature),
-                    0.5 * (p.wheel_lateral_curvature + p.rail_lateral_curvature),
-                )?;
-                let h = self
-                    .hertz
-                    .solve(curv, self.modulus)?
-                    .at_penetration(approach);
-                let offset = [p.x, p.y - c.y, p.z - c.z];
-                let (lateral_position, lead_angle, contact_angle) =
-                    wheel_point_angles(wside, &rigid, offset, p.contact_angle);
+                let [a_unit, b_unit, approach_unit, stiffness] = p.normal_shape;
+                let h = HertzShape {
+                    a_unit,
+                    b_unit,
+                    approach_unit,
+                    stiffness,
+                }
+                .at_penetration(approach);
                 kin[n_loaded] = ContactPointKinematics {
                     side: wside,
-                    lateral_position,
+                    lateral_position: p.axle_lateral_position,
                     rolling_radius: p.rolling_radius,
-                    contact_angle,
-                    lead_angle,
+                    contact_angle: p.axle_contact_angle,
+                    lead_angle: p.lead_angle,
                     semi_axes: [h.a, h.b],
                     normal_force: h.normal_force,
                 };
@@ -461,10 +448,24 @@ impl WheelsetContactModel {
             &mut pf[..n_loaded],
         )?;
         out.spin_speed = sol.spin_speed;
+        // wheelset axes -> track axes, R = Rz(yaw) Rx(roll), its trigonometry once
+        let (sp, cp) = pose.yaw.sin_cos();
+        let (sr, cr) = pose.roll.sin_cos();
+        let to_track = |v: [f64; 3]| {
+            let w = [v[0], cr * v[1] - sr * v[2], sr * v[1] + cr * v[2]];
+            [cp * w[0] - sp * w[1], sp * w[0] + cp * w[1], w[2]]
+        };
         for i in 0..n_loaded {
             let (w, k) = owner[i];
-            let (force, spin_moment) = resultant_in_track(&kin[i], &motion, &pf[i].forces);
-            let position = rotate_to_track(&motion, kin[i].position_in_wheelset());
+            // N n + fx t1 + fy t2 and the spin moment mz n (as `resultant_in_track`)
+            let fr = kin[i].frame_in_wheelset();
+            let (q, cf) = (kin[i].normal_force, pf[i].forces);
+            let fw: [f64; 3] =
+                std::array::from_fn(|j| q * fr.n[j] + cf.fx * fr.t1[j] + cf.fy * fr.t2[j]);
+            let force = to_track(fw);
+            let n = to_track(fr.n);
+            let spin_moment = [cf.mz * n[0], cf.mz * n[1], cf.mz * n[2]];
+            let position = to_track(kin[i].position_in_wheelset());
             let m = cross(position, force);
             for j in 0..3 {
                 out.force[j] += force[j];
@@ -488,7 +489,7 @@ impl WheelsetContactModel {
     /// The rigid contact geometry at (y, yaw): the table's errors with the pose's names.
     fn lookup(&self, y: f64, yaw: f64) -> Result<WheelsetContact, ContactError> {
         let name = |n: &'static str| if n == "y" { "pose.y" } else { "pose.yaw" };
-        self.table.lookup(y, yaw).map_err(|e| match e {
+        self.table.lookup_lean(y, yaw).map_err(|e| match e {
             LookupError::NotFinite { name: n, value } => ContactError::NotFinite {
                 name: name(n),
                 value,
@@ -518,6 +519,18 @@ impl WheelsetContactModel {
             },
         })
     }
+}
+
+/// The lateral relative curvature the Hertz ellipse of a point uses (1/m): the local one,
+/// `(k_wheel + k_rail) / 2`, but at least half the point's width curvature,
+/// `max(B_local, B_w / 2)` ([`super::geometry::ContactPoint::width_curvature`]). A parabola of
+/// curvature `B_w / 2` gives a Hertz half-width equal to the half-width of the band where the
+/// undeformed profiles overlap at the reference depth, so the ellipse is never wider than that
+/// band: this bounds the nearly flat points (the tread near the taping line) and replaces a
+/// zero or negative local curvature (conformal contact, e.g. the flange root on the gauge
+/// corner) with the gap function's own width, continuously.
+pub fn lateral_relative_curvature(p: &super::geometry::ContactPoint) -> f64 {
+    (0.5 * (p.wheel_lateral_curvature + p.rail_lateral_curvature)).max(0.5 * p.width_curvature)
 }
 
 fn cross(u: [f64; 3], v: [f64; 3]) -> [f64; 3] {
