@@ -86,6 +86,10 @@ pub struct ContactSettings {
     pub search: SearchSettings,
     /// Contact table range and resolution.
     pub table: TableSettings,
+    /// Viscous damping of each loaded contact point along its normal, N s/m: N = K_H delta^1.5
+    /// + c delta', never below zero. Hertz alone is elastic, and the wheelset bouncing and
+    /// rolling on its contacts (about 220 Hz) would otherwise ring undamped.
+    pub normal_damping: f64,
 }
 
 impl ContactSettings {
@@ -256,6 +260,7 @@ pub struct WheelsetContactModel {
     table: ContactTable,
     creep: CreepModel,
     nominal_radius: f64,
+    normal_damping: f64,
 }
 
 fn join(base: &Path, p: &Path) -> PathBuf {
@@ -328,6 +333,7 @@ impl WheelsetContactModel {
             table,
             creep,
             nominal_radius: settings.track.nominal_radius,
+            normal_damping: settings.normal_damping,
         })
     }
 
@@ -423,8 +429,19 @@ impl WheelsetContactModel {
                     semi_axes: [h.a, h.b],
                     normal_force: h.normal_force,
                 };
+                // Normal damping from the approach rate: the velocity of the wheelset's point
+                // across the rail (y, z: motion along the uniform rail changes no approach).
+                let pk = &kin[n_loaded];
+                let rho = to_track_pose(pose, pk.position_in_wheelset());
+                let nrm = to_track_pose(pose, pk.frame_in_wheelset().n);
+                let vy =
+                    motion.lateral_velocity + motion.yaw_rate * rho[0] - motion.roll_rate * rho[2];
+                let vz = motion.vertical_velocity + motion.roll_rate * rho[1];
+                let approach_rate = -(vy * nrm[1] + vz * nrm[2]);
+                let normal = (h.normal_force + self.normal_damping * approach_rate).max(0.0);
+                kin[n_loaded].normal_force = normal;
                 owner[n_loaded] = (w, k);
-                slot.normal_force = h.normal_force;
+                slot.normal_force = normal;
                 slot.semi_axes = [h.a, h.b];
                 n_loaded += 1;
             }
@@ -486,6 +503,11 @@ impl WheelsetContactModel {
         Ok(out)
     }
 
+    /// Viscous normal damping per contact point, N s/m.
+    pub fn normal_damping(&self) -> f64 {
+        self.normal_damping
+    }
+
     /// The rigid contact geometry at (y, yaw): the table's errors with the pose's names.
     fn lookup(&self, y: f64, yaw: f64) -> Result<WheelsetContact, ContactError> {
         let name = |n: &'static str| if n == "y" { "pose.y" } else { "pose.yaw" };
@@ -539,4 +561,13 @@ fn cross(u: [f64; 3], v: [f64; 3]) -> [f64; 3] {
         u[2] * v[0] - u[0] * v[2],
         u[0] * v[1] - u[1] * v[0],
     ]
+}
+
+/// Wheelset axes -> track axes at `pose` (`R = Rz(yaw) Rx(roll)`).
+#[inline]
+fn to_track_pose(pose: &WheelsetPose, v: [f64; 3]) -> [f64; 3] {
+    let (sp, cp) = pose.yaw.sin_cos();
+    let (sr, cr) = pose.roll.sin_cos();
+    let w = [v[0], cr * v[1] - sr * v[2], sr * v[1] + cr * v[2]];
+    [cp * w[0] - sp * w[1], sp * w[0] + cp * w[1], w[2]]
 }

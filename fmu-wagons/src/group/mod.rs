@@ -660,6 +660,78 @@ impl WagonGroup {
         Ok(())
     }
 
+    /// The resultant force and moment (track axes of the body, N and N m) that each kind of
+    /// element puts on body `body` at the state (q, u), with the committed hidden states: for
+    /// diagnostics and tests. Order: gravity, pads, springs, gibs, side bearings, wedges, centre
+    /// plates, contact, couplers and boundary and resistance.
+    pub fn breakdown(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        u: &[f64],
+        body: usize,
+    ) -> Result<Vec<(&'static str, Vector3<f64>, Vector3<f64>)>, GroupError> {
+        self.frames(t, q, u)?;
+        let rt = self.kin[body].frame.rotation.transpose();
+        let mut out = Vec::new();
+        let mut last = (self.force[body], self.moment[body]);
+        out.push(("gravity", rt * last.0, rt * last.1));
+        let mut mark = |g: &Self, name: &'static str, out: &mut Vec<_>| {
+            let now = (g.force[body], g.moment[body]);
+            out.push((name, rt * (now.0 - last.0), rt * (now.1 - last.1)));
+            last = now;
+        };
+        let pads = std::mem::take(&mut self.pads);
+        for l in &pads {
+            let w = l.element.wrench(&self.relative(l));
+            self.apply(l, &w);
+        }
+        self.pads = pads;
+        mark(self, "pads", &mut out);
+        let springs = std::mem::take(&mut self.springs);
+        for l in &springs {
+            let w = l.element.wrench(&self.relative(l));
+            self.apply(l, &w);
+        }
+        self.springs = springs;
+        mark(self, "spring nests", &mut out);
+        let gibs = std::mem::take(&mut self.gibs);
+        for l in &gibs {
+            let w = l.element.wrench(&self.relative(l));
+            self.apply(l, &w);
+        }
+        self.gibs = gibs;
+        mark(self, "gibs", &mut out);
+        let bearings = std::mem::take(&mut self.bearings);
+        for l in &bearings {
+            let w = l.element.wrench(&self.relative(l));
+            self.apply(l, &w);
+        }
+        self.bearings = bearings;
+        mark(self, "side bearings", &mut out);
+        let wedges = std::mem::take(&mut self.wedges);
+        for (k, l) in wedges.iter().enumerate() {
+            let m = self.relative(l);
+            let (w, _) = l.element.evaluate(&self.wedge_state[k], &m);
+            self.apply(l, &w);
+        }
+        self.wedges = wedges;
+        mark(self, "wedges", &mut out);
+        let plates = std::mem::take(&mut self.plates);
+        for (k, l) in plates.iter().enumerate() {
+            let m = self.relative(l);
+            let (w, _) = l.element.evaluate(&self.plate_state[k], &m);
+            self.apply(l, &w);
+        }
+        self.plates = plates;
+        mark(self, "centre plates", &mut out);
+        self.contact(t)?;
+        mark(self, "contact", &mut out);
+        self.couplers();
+        mark(self, "couplers, boundary, resistance", &mut out);
+        Ok(out)
+    }
+
     /// Stage 2: the bogie elements.
     fn suspension(&mut self) {
         let pads = std::mem::take(&mut self.pads);
@@ -740,10 +812,21 @@ impl WagonGroup {
                 roll_rate: w.x,
             };
             let torque = self.spin_inertia * ws.accel / self.rolling_radius;
-            let r = self
-                .contact
-                .evaluate(&pose, &motion, torque, ws.spin)
-                .map_err(|e| self.contact_error(k, t, e))?;
+            let r = match self.contact.evaluate(&pose, &motion, torque, ws.spin) {
+                Ok(r) => r,
+                // A lightly loaded wheelset whose adhesion cannot spin it up with the train
+                // (a wheel unloading in flange contact): it slips, and the spin-up torque,
+                // about 1 % of the adhesion of a loaded wheelset, is dropped for this
+                // evaluation rather than failing the step.
+                Err(ContactError::Creep(crate::contact::creep::CreepError::Spin(_)))
+                    if torque != 0.0 =>
+                {
+                    self.contact
+                        .evaluate(&pose, &motion, 0.0, ws.spin)
+                        .map_err(|e| self.contact_error(k, t, e))?
+                }
+                Err(e) => return Err(self.contact_error(k, t, e)),
+            };
             let rf = self.kin[ws.body].frame.rotation;
             let f = rf * Vector3::from(r.force);
             let m = rf * Vector3::from(r.moment);
@@ -1069,8 +1152,11 @@ impl Dynamics for WagonGroup {
         a: &mut [f64],
     ) -> Result<(), GroupError> {
         self.evaluate(t, q, u, a)?;
+        // The spin-up torque follows the train's acceleration: the wagon's carbody, not the
+        // wheelset's own longitudinal vibration on its pads.
         for ws in &mut self.wheelsets {
-            ws.accel_trial = a[self.bodies[ws.body].offset + slot::S];
+            let carbody = Self::body_index(self.bodies[ws.body].wagon, CARBODY);
+            ws.accel_trial = a[self.bodies[carbody].offset + slot::S];
         }
         Ok(())
     }
