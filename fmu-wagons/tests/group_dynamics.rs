@@ -1,0 +1,136 @@
+//! The group in motion against what is known without the model (validation.md, "Wagon group").
+
+use std::path::PathBuf;
+
+use fmu_wagons::dynamics::integrator::SemiImplicitEuler;
+use fmu_wagons::group::{layout, WagonGroup};
+use nalgebra::Vector3;
+
+fn load() -> (WagonGroup, fmu_wagons::group::SolverSettings) {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    WagonGroup::load(
+        &root.join("resources/wagon.toml"),
+        &root.join("../fmu-ltd/resources/train4.toml"),
+    )
+    .unwrap()
+}
+
+/// Started in its quasi-static state on tangent track, the group stays there: the wheel loads
+/// hold to 0.1 % (a state that is not an equilibrium would ring at several %), nothing moves
+/// laterally (1 um: the symmetric model has no lateral excitation), and the speed follows the
+/// common acceleration of the solve (1e-4 m/s over 0.3 s).
+#[test]
+fn stays_in_its_quasi_static_state_on_tangent_track() {
+    let (mut g, solver) = load();
+    let st = g.quasi_static(25_000.0, 18.5, &solver).unwrap();
+    let q0: Vec<f64> = g
+        .wheel_forces
+        .iter()
+        .flat_map(|w| w.wheels.iter().map(|x| x.vertical))
+        .collect();
+    let (mut q, mut u) = (st.q.clone(), st.u.clone());
+    let mut integ = SemiImplicitEuler::new(g.dofs);
+    for k in 0..300 {
+        integ
+            .advance(
+                &mut g,
+                k as f64 * 1e-3,
+                1e-3,
+                solver.max_step,
+                &mut q,
+                &mut u,
+            )
+            .unwrap();
+    }
+    let q1: Vec<f64> = g
+        .wheel_forces
+        .iter()
+        .flat_map(|w| w.wheels.iter().map(|x| x.vertical))
+        .collect();
+    for (a, b) in q0.iter().zip(&q1) {
+        assert!((b / a - 1.0).abs() < 1e-3, "wheel load {a} -> {b}");
+    }
+    for b in &g.bodies {
+        let dy = q[b.offset + 1] - st.q[b.offset + 1];
+        assert!(
+            dy.abs() < 1e-6,
+            "{} moved {dy} m laterally",
+            b.describe(120)
+        );
+    }
+    let v = u[g.bodies[0].offset];
+    assert!(
+        (v - (18.5 + st.acceleration * 0.3)).abs() < 1e-4,
+        "v = {v}, a = {}",
+        st.acceleration
+    );
+}
+
+/// Quasi-static curving in the circular part of the 200 m curve (validation.md): averaged over
+/// one second of steady running, the lateral rail forces on wagon 120's eight wheels, plus the
+/// lateral components of its coupler and boundary forces, balance
+/// m (v^2 / R cos(phi) - g sin(phi)) in its track frame within 2 %. The average removes the
+/// bogies' oscillation about the steady state (the wagon's mean lateral acceleration relative
+/// to the track is zero there); 2 % is the validation tolerance.
+#[test]
+fn quasi_static_curving_balance_in_the_200_m_circle() {
+    let (mut g, solver) = load();
+    // About the running resistance of the group in the curve, so the speed stays near 18.5 m/s.
+    g.inputs.front_force = 25_000.0;
+    let st = g.quasi_static(27_990.0, 18.5, &solver).unwrap();
+    let (mut q, mut u) = (st.q.clone(), st.u.clone());
+    let mut integ = SemiImplicitEuler::new(g.dofs);
+    let mass: f64 = g
+        .bodies
+        .iter()
+        .filter(|b| b.wagon == 0)
+        .map(|b| b.inertia.mass)
+        .sum();
+    let (mut rails, mut couplers, mut need, mut n) = (0.0, 0.0, 0.0, 0);
+    let mut lead_y = 0.0_f64;
+    for k in 0..6500 {
+        let t = k as f64 * 1e-3;
+        integ
+            .advance(&mut g, t, 1e-3, solver.max_step, &mut q, &mut u)
+            .unwrap();
+        if k >= 5500 && k % 10 == 0 {
+            let cb = WagonGroup::body_index(0, layout::CARBODY);
+            let br = g.breakdown(t + 1e-3, &q, &u, cb).unwrap();
+            let kin = g.kinematics();
+            let frame = kin[cb].frame;
+            assert!(
+                (frame.curvature - 1.0 / 200.0).abs() < 1e-9,
+                "wagon 120 in the circle"
+            );
+            let rt = frame.rotation.transpose();
+            let mut lat = 0.0;
+            for a in 0..4 {
+                let ws = WagonGroup::body_index(0, layout::WHEELSET + a);
+                let f = Vector3::from(g.wheel_forces[a].force);
+                lat += (rt * (kin[ws].frame.rotation * f)).y;
+            }
+            rails += lat;
+            couplers += br
+                .iter()
+                .find(|(name, _, _)| name.starts_with("couplers"))
+                .unwrap()
+                .1
+                .y;
+            let v = u[g.bodies[cb].offset];
+            let phi = frame.cant_angle;
+            need += mass * (v * v * frame.curvature * phi.cos() - g.gravity() * phi.sin());
+            n += 1;
+            lead_y =
+                lead_y.min(q[g.bodies[WagonGroup::body_index(0, layout::WHEELSET)].offset + 1]);
+        }
+    }
+    let (rails, couplers, need) = (rails / n as f64, couplers / n as f64, need / n as f64);
+    eprintln!("rails {rails:.0} N + couplers {couplers:.0} N vs m (v^2/R cos phi - g sin phi) = {need:.0} N; leading wheelset y {lead_y:.4} m");
+    assert!(
+        ((rails + couplers) / need - 1.0).abs() < 0.02,
+        "rails {rails} + couplers {couplers} vs {need}"
+    );
+    // The leading wheelset runs in flange contact at the outer (right) rail: S1002/UIC60 flange
+    // contact begins near 6 mm.
+    assert!(lead_y < -0.005, "leading wheelset y = {lead_y}");
+}
