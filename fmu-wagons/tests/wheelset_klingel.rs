@@ -1,0 +1,406 @@
+//! Kinematic oscillation (validation: "Wheel-rail contact", first item, and "Wagon group",
+//! "Kinematic oscillation"): the analytic conical test wheel (lambda = 1/40) on the analytic
+//! crowned test rail (crown radius 300 mm), `tests/data/klingel_contact.toml` with the profiles
+//! written by `tests/data/klingel_profiles.py`.
+//!
+//! 1. The contact geometry gives the rolling-radius difference 2 lambda y, corrected for the
+//!    wheelset's roll (derived below), and the roll the two-wheel constraint demands.
+//! 2. One free wheelset (5 DOF, `Joint::Wheelset` on a tangent frame, no suspension) loaded to
+//!    about 160 kN per wheel, rolling at 5 m/s from a 0.8 mm lateral offset, integrated with the
+//!    project's semi-implicit Euler at 0.05 ms, rolls with Klingel's wavelength
+//!    2 pi sqrt(r0 b / lambda), and its yaw follows the kinematics psi = dy/ds.
+
+mod common;
+
+use std::f64::consts::PI;
+use std::sync::OnceLock;
+
+use nalgebra::Vector3;
+
+use fmu_wagons::contact::creep::WheelsetMotion;
+use fmu_wagons::contact::geometry::WheelsetContact;
+use fmu_wagons::contact::wheelset::{
+    ContactError, ContactSettings, WheelsetContactModel, WheelsetPose,
+};
+use fmu_wagons::dynamics::body::{slot, BodyKinematics, Inertia, Joint};
+use fmu_wagons::dynamics::integrator::{Dynamics, SemiImplicitEuler};
+use fmu_wagons::track::Frame;
+
+/// Conicity of the test wheel (tests/data/klingel_profiles.py), -.
+const LAMBDA: f64 = 1.0 / 40.0;
+/// Crown radius of the test rail (same file), m.
+const CROWN_RADIUS: f64 = 0.300;
+
+const FIXTURE: &str = "tests/data/klingel_contact.toml";
+
+fn settings() -> ContactSettings {
+    let text = std::fs::read_to_string(common::crate_dir().join(FIXTURE)).unwrap();
+    ContactSettings::from_toml_section(&text, FIXTURE).unwrap()
+}
+
+/// Built once for both tests (the table over +-4 mm and 3 yaw rows).
+fn model() -> &'static WheelsetContactModel {
+    static MODEL: OnceLock<WheelsetContactModel> = OnceLock::new();
+    MODEL.get_or_init(|| WheelsetContactModel::new(&settings(), &common::crate_dir()).unwrap())
+}
+
+/// The centred wheelset's rolling radius r0 (m) and half the lateral distance between its two
+/// contact points b (m): the geometric constants of Klingel's formula.
+fn centred(m: &WheelsetContactModel) -> (WheelsetContact, f64, f64) {
+    let c = m.table().lookup(0.0, 0.0).unwrap();
+    let r0 = 0.5 * (c.left.primary().rolling_radius + c.right.primary().rolling_radius);
+    let b = 0.5 * (c.left.primary().y - c.right.primary().y);
+    (c, r0, b)
+}
+
+/// Rolling-radius difference and roll of a cone on a crowned rail, to first order in y.
+///
+/// With the wheelset shifted by y and rolled by phi (left up), the tangent of the left wheel's
+/// cone is tilted by lambda + phi in the track plane, the right one's by lambda - phi, so the
+/// contact points on the crowns move by -+R phi from the centred ones. The roll also swings the
+/// wheels' lowest points sideways by r0 phi (the contact sits r0 below the axle). The points on
+/// the wheels thus move by -+(y + (R + r0) phi): Delta r = 2 lambda (y + (R + r0) phi). The
+/// heights of the two contact points (rail drop -+R lambda phi, wheel lever -+b phi) close only
+/// with phi (2 b + 2 R lambda) = Delta r. Together:
+///   Delta r = 2 lambda y (b + R lambda) / (b - r0 lambda),   phi = lambda y / (b - r0 lambda).
+/// The roll effect is 2.6 % here (R = 0.3 m, r0 = 0.46 m, b = 0.746 m); with R = 0 it is the
+/// classic (1 - r0 lambda / b)^-1 of a cone on a knife-edge rail.
+fn roll_factor(r0: f64, b: f64) -> f64 {
+    (b + CROWN_RADIUS * LAMBDA) / (b - r0 * LAMBDA)
+}
+
+#[test]
+fn conical_wheel_on_crowned_rail_gives_two_lambda_y_with_the_roll_effect() {
+    let m = model();
+    let (c0, r0, b) = centred(m);
+    println!(
+        "centred: r0 = {r0:.6} m, b = {b:.6} m, z = {:.3e} m, roll = {:.3e}",
+        c0.z, c0.roll
+    );
+    // the centred pose is symmetric and the taping line sits over the contact (fixture)
+    assert!(c0.roll.abs() < 1e-9, "roll at y = 0: {}", c0.roll);
+    assert!((r0 - 0.46).abs() < 2e-4, "r0 = {r0}");
+    let factor = roll_factor(r0, b);
+    let mut worst_plain: f64 = 0.0;
+    for k in -6..=6 {
+        if k == 0 {
+            continue;
+        }
+        let y = k as f64 * 0.5e-3;
+        let c = m.table().lookup(y, 0.0).unwrap();
+        // one contact point per wheel: the flange is never near
+        assert_eq!((c.left.count, c.right.count), (1, 1), "y = {y}: {c:?}");
+        let dr = c.rolling_radius_difference();
+        let plain = 2.0 * LAMBDA * y;
+        let with_roll = plain * factor;
+        let roll = LAMBDA * y / (b - r0 * LAMBDA);
+        println!(
+            "y = {:+.1} mm: dr = {dr:+.6e} m, dr / (2 lambda y) = {:.5}, expected {factor:.5}; \
+             roll {:+.6e} vs lambda y / (b - r0 lambda) {roll:+.6e}",
+            y * 1e3,
+            dr / plain,
+            c.roll
+        );
+        worst_plain = worst_plain.max((dr / plain - 1.0).abs());
+        // Validation: 2 lambda y up to the roll effect, within 1 %; held here to 0.1 %: the
+        // profiles are exact lines and arcs and the derivation is first order in y and phi
+        // (neglected terms ~ lambda phi, y / R: below 1e-4). The roll effect itself is 2.6 %,
+        // so the check fails without it.
+        assert!(
+            (dr / with_roll - 1.0).abs() < 1e-3,
+            "y = {y}: dr = {dr} vs 2 lambda y (b + R lambda) / (b - r0 lambda) = {with_roll}"
+        );
+        // the roll, left wheel up when shifted left (the left wheel runs on the larger radius),
+        // within 0.1 % (same reasoning)
+        assert!(
+            (c.roll / roll - 1.0).abs() < 1e-3,
+            "y = {y}: roll {} vs lambda y / (b - r0 lambda) = {roll}",
+            c.roll
+        );
+    }
+    println!(
+        "largest |dr / (2 lambda y) - 1| = {worst_plain:.5} (roll effect {:.5})",
+        factor - 1.0
+    );
+}
+
+/// Standard gravity, m/s^2.
+const G: f64 = 9.81;
+
+/// One free wheelset on a tangent track: coordinates `[s, y, z, roll, yaw]` (z the pose height
+/// above the plane of the rail tops), its weight and a vertical axle load at the axle centre, the
+/// rail forces of [`WheelsetContactModel::evaluate`], no suspension; the forward speed is held
+/// constant (s'' = 0).
+struct FreeWheelset<'a> {
+    contact: &'a WheelsetContactModel,
+    inertia: Inertia,
+    /// Vertical load on the axle centre, N (downward).
+    axle_load: f64,
+    /// Spin speed of the last accepted step (the next evaluation's guess), rad/s.
+    spin: f64,
+    trial_spin: f64,
+}
+
+impl FreeWheelset<'_> {
+    fn slots(q: &[f64]) -> [f64; 6] {
+        let mut s = [0.0; 6];
+        s[slot::S] = q[0];
+        s[slot::Y] = q[1];
+        s[slot::Z] = q[2];
+        s[slot::ROLL] = q[3];
+        s[slot::YAW] = q[4];
+        s
+    }
+
+    /// Resultant force and moment (global axes, about the centre) and the solved spin speed.
+    fn loads(
+        &self,
+        q: &[f64],
+        u: &[f64],
+    ) -> Result<(BodyKinematics, Vector3<f64>, Vector3<f64>, f64), ContactError> {
+        let frame = Frame::tangent(q[0]);
+        let kin = BodyKinematics::new(&frame, &Self::slots(q), &Self::slots(u));
+        let v = kin.track_velocity();
+        let pose = WheelsetPose {
+            y: q[1],
+            z: q[2],
+            roll: q[3],
+            yaw: q[4],
+        };
+        let motion = WheelsetMotion {
+            forward_speed: v.x,
+            lateral_velocity: v.y,
+            vertical_velocity: v.z,
+            yaw: q[4],
+            // tangent track: the absolute yaw rate is the relative one
+            yaw_rate: u[4],
+            roll: q[3],
+            roll_rate: u[3],
+        };
+        let f = self.contact.evaluate(&pose, &motion, 0.0, self.spin)?;
+        let rail = frame.rotation * Vector3::from(f.force);
+        let moment = frame.rotation * Vector3::from(f.moment);
+        let weight = frame.rotation * frame.gravity(G) * self.inertia.mass;
+        let load = Vector3::new(0.0, 0.0, -self.axle_load);
+        Ok((kin, rail + weight + load, moment, f.spin_speed))
+    }
+}
+
+impl Dynamics for FreeWheelset<'_> {
+    type Error = ContactError;
+    fn accelerations(
+        &mut self,
+        _t: f64,
+        q: &[f64],
+        u: &[f64],
+        a: &mut [f64],
+    ) -> Result<(), ContactError> {
+        let (kin, force, moment, spin) = self.loads(q, u)?;
+        let acc = kin.accelerations(Joint::Wheelset, &self.inertia, &force, &moment, spin);
+        self.trial_spin = spin;
+        // forward speed held: the net longitudinal creep force (near 0) is taken by the holder
+        a[0] = 0.0;
+        a[1] = acc[slot::Y];
+        a[2] = acc[slot::Z];
+        a[3] = acc[slot::ROLL];
+        a[4] = acc[slot::YAW];
+        Ok(())
+    }
+    fn commit(&mut self) {
+        self.spin = self.trial_spin;
+    }
+}
+
+/// Zero crossings of samples `(s, value)`, linearly interpolated: `(s, rising)`.
+fn zero_crossings(samples: &[(f64, f64)]) -> Vec<(f64, bool)> {
+    samples
+        .windows(2)
+        .filter(|w| (w[0].1 < 0.0) != (w[1].1 < 0.0))
+        .map(|w| {
+            let (s0, v0) = w[0];
+            let (s1, v1) = w[1];
+            (s0 + (s1 - s0) * v0 / (v0 - v1), v1 > v0)
+        })
+        .collect()
+}
+
+#[test]
+fn free_wheelset_rolls_with_klingels_wavelength() {
+    let m = model();
+    let (_, r0, b) = centred(m);
+    let klingel = 2.0 * PI * (r0 * b / LAMBDA).sqrt();
+    // with the roll effect the geometry's effective conicity is lambda times the roll factor
+    let lambda_eff = LAMBDA * roll_factor(r0, b);
+    let klingel_eff = 2.0 * PI * (r0 * b / lambda_eff).sqrt();
+
+    // A freight wheelset [seed: the wagon's wheelset, as in dynamics::body's tests].
+    let inertia = Inertia {
+        mass: 1777.55,
+        moments: Vector3::new(1179.6, 138.0, 1179.6),
+    };
+    // 160 kN per wheel: weight plus axle load = 320 kN
+    let wheel_load = 160e3;
+    let mut ws = FreeWheelset {
+        contact: m,
+        inertia,
+        axle_load: 2.0 * wheel_load - inertia.mass * G,
+        spin: f64::NAN,
+        trial_spin: f64::NAN,
+    };
+    let speed = 5.0;
+    let y0 = 0.8e-3;
+
+    // Static start: height and roll at y0 (yaw 0, rolling) such that the vertical force and the
+    // roll moment balance (Newton, finite-difference Jacobian).
+    let c = m.table().lookup(y0, 0.0).unwrap();
+    let mut q = [0.0, y0, c.z - 1e-4, c.roll, 0.0];
+    let u = [speed, 0.0, 0.0, 0.0, 0.0];
+    for _ in 0..20 {
+        let residual = |q: &[f64; 5], ws: &FreeWheelset| {
+            let (_, f, mo, _) = ws.loads(q, &u).unwrap();
+            [f.z, mo.x]
+        };
+        let r = residual(&q, &ws);
+        if r[0].abs() < 0.1 && r[1].abs() < 1e-3 {
+            break;
+        }
+        let mut jac = [[0.0; 2]; 2];
+        for (col, (idx, h)) in [(2usize, 1e-7), (3usize, 1e-7)].into_iter().enumerate() {
+            let mut qp = q;
+            qp[idx] += h;
+            let rp = residual(&qp, &ws);
+            jac[0][col] = (rp[0] - r[0]) / h;
+            jac[1][col] = (rp[1] - r[1]) / h;
+        }
+        let det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
+        q[2] -= (r[0] * jac[1][1] - r[1] * jac[0][1]) / det;
+        q[3] -= (jac[0][0] * r[1] - jac[1][0] * r[0]) / det;
+    }
+    let (_, f_static, _, _) = ws.loads(&q, &u).unwrap();
+    assert!(
+        f_static.z.abs() < 1.0,
+        "static vertical residual {}",
+        f_static.z
+    );
+    let f0 = m
+        .evaluate(
+            &WheelsetPose {
+                y: q[1],
+                z: q[2],
+                roll: q[3],
+                yaw: q[4],
+            },
+            &WheelsetMotion {
+                forward_speed: speed,
+                yaw: 0.0,
+                roll: q[3],
+                ..Default::default()
+            },
+            0.0,
+            f64::NAN,
+        )
+        .unwrap();
+    println!(
+        "static start: z = {:.4e} m (approach {:.1} um below the rigid pose), roll {:.4e}, Q = {:.1} / {:.1} kN",
+        q[2],
+        (c.z - q[2]) * 1e6,
+        q[3],
+        f0.wheels[0].vertical * 1e-3,
+        f0.wheels[1].vertical * 1e-3
+    );
+
+    // Roll out 2.3 Klingel wavelengths: the first zero crossing is a quarter wavelength out,
+    // then two full cycles.
+    let mut u = u;
+    let mut integ = SemiImplicitEuler::new(5);
+    let (h, max_step) = (1e-3, 5e-5);
+    let steps = (2.3 * klingel / speed / h).ceil() as usize;
+    let mut lateral = Vec::with_capacity(steps + 1);
+    let mut yaw = Vec::with_capacity(steps + 1);
+    lateral.push((q[0], q[1]));
+    yaw.push((q[0], q[4]));
+    let mut y_max: f64 = 0.0;
+    for k in 0..steps {
+        integ
+            .advance(&mut ws, k as f64 * h, h, max_step, &mut q, &mut u)
+            .unwrap();
+        lateral.push((q[0], q[1]));
+        yaw.push((q[0], q[4]));
+        y_max = y_max.max(q[1].abs());
+    }
+    let yc = zero_crossings(&lateral);
+    let pc = zero_crossings(&yaw);
+    println!(
+        "Klingel 2 pi sqrt(r0 b / lambda) = {klingel:.3} m (with the roll effect {klingel_eff:.3} m); \
+         largest |y| {:.3} mm; y crossings {:?}; yaw crossings {:?}",
+        y_max * 1e3,
+        yc.iter().map(|c| c.0).collect::<Vec<_>>(),
+        pc.iter().map(|c| c.0).collect::<Vec<_>>()
+    );
+    // small amplitude throughout (validation: <= 1 mm; the free wheelset's amplitude grows
+    // slowly, about 1 % over these cycles at 5 m/s, from the 0.8 mm start)
+    assert!(y_max <= 1.0e-3, "largest |y| {y_max}");
+    assert!(yc.len() >= 5, "y crossings {yc:?}");
+    // y starts positive at an extreme: the first crossing falls
+    assert!(!yc[0].1);
+    // Wavelengths between every other crossing over the first two cycles. Validation: within
+    // 3 % of Klingel's (the free wheelset's inertia and the gravitational stiffness shift it a
+    // little from the pure kinematics; the roll effect shortens it by 1.3 %).
+    for w in yc.windows(3).take(3) {
+        let wavelength = w[2].0 - w[0].0;
+        println!(
+            "wavelength {:.3} m from s = {:.3} m: {:+.2} % vs Klingel, {:+.2} % vs Klingel with roll",
+            wavelength,
+            w[0].0,
+            (wavelength / klingel - 1.0) * 100.0,
+            (wavelength / klingel_eff - 1.0) * 100.0
+        );
+        assert!(
+            (wavelength / klingel - 1.0).abs() < 0.03,
+            "wavelength {wavelength} m vs Klingel {klingel} m"
+        );
+    }
+    // Yaw: kinematics demands psi = dy/ds (a wheelset rolling forward with its nose to the left
+    // moves to the left), so the yaw crosses zero where y is extreme, a quarter wavelength after
+    // each y crossing, and has the sign of dy/ds there: positive at a rising y crossing.
+    // Checked: each yaw crossing within 3 % of a wavelength of the midpoint of two y crossings;
+    // the yaw at each y crossing has the sign of dy/ds; the amplitude ratio is 2 pi / L within
+    // 5 % (the amplitude changes slowly over a cycle on the free wheelset).
+    for w in yc.windows(2) {
+        let mid = 0.5 * (w[0].0 + w[1].0);
+        let nearest = pc
+            .iter()
+            .map(|p| p.0 - mid)
+            .min_by(|a, b| a.abs().total_cmp(&b.abs()))
+            .unwrap();
+        println!(
+            "yaw crossing {:+.3} m from the y extreme at s = {mid:.3} m ({:+.2} % of L)",
+            nearest,
+            nearest / klingel * 100.0
+        );
+        assert!(
+            nearest.abs() < 0.03 * klingel,
+            "yaw crossing {nearest} m from the y extreme at {mid}"
+        );
+    }
+    for &(s, rising) in &yc {
+        let i = yaw.partition_point(|p| p.0 < s);
+        let psi = yaw[i].1;
+        assert_eq!(psi > 0.0, rising, "yaw {psi} at the y crossing at s = {s}");
+    }
+    let span = |v: &[(f64, f64)], from: f64, to: f64| {
+        v.iter()
+            .filter(|p| p.0 >= from && p.0 <= to)
+            .fold(0.0_f64, |a, p| a.max(p.1.abs()))
+    };
+    let (s_a, s_b) = (yc[0].0, yc[2].0);
+    let ratio = span(&yaw, s_a, s_b) / span(&lateral, s_a, s_b);
+    println!(
+        "yaw / lateral amplitude {ratio:.4} 1/m vs 2 pi / L = {:.4} 1/m",
+        2.0 * PI / klingel
+    );
+    assert!(
+        (ratio / (2.0 * PI / klingel) - 1.0).abs() < 0.05,
+        "amplitude ratio {ratio}"
+    );
+}
