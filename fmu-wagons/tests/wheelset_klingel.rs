@@ -224,22 +224,25 @@ fn zero_crossings(samples: &[(f64, f64)]) -> Vec<(f64, bool)> {
         .collect()
 }
 
-#[test]
-fn free_wheelset_rolls_with_klingels_wavelength() {
-    let m = model();
-    let (_, r0, b) = centred(m);
-    let klingel = 2.0 * PI * (r0 * b / LAMBDA).sqrt();
-    // with the roll effect the geometry's effective conicity is lambda times the roll factor
-    let lambda_eff = LAMBDA * roll_factor(r0, b);
-    let klingel_eff = 2.0 * PI * (r0 * b / lambda_eff).sqrt();
+/// Samples `(s, value)`: arc length (m) and a coordinate.
+type History = Vec<(f64, f64)>;
 
+/// Lateral and yaw histories of a free wheelset (the wagon's [seed] mass and inertia,
+/// `wheel_load` N per wheel) rolling at `speed` (m/s) from a lateral offset `y0` (m) at rest in
+/// yaw, over `distance` m, sampled every 1 ms, integrated at 0.05 ms.
+fn roll_out(
+    m: &WheelsetContactModel,
+    wheel_load: f64,
+    speed: f64,
+    y0: f64,
+    distance: f64,
+) -> (History, History) {
     // A freight wheelset [seed: the wagon's wheelset, as in dynamics::body's tests].
     let inertia = Inertia {
         mass: 1777.55,
         moments: Vector3::new(1179.6, 138.0, 1179.6),
     };
-    // 160 kN per wheel: weight plus axle load = 320 kN
-    let wheel_load = 160e3;
+    // weight plus axle load = two wheel loads
     let mut ws = FreeWheelset {
         contact: m,
         inertia,
@@ -247,8 +250,6 @@ fn free_wheelset_rolls_with_klingels_wavelength() {
         spin: f64::NAN,
         trial_spin: f64::NAN,
     };
-    let speed = 5.0;
-    let y0 = 0.8e-3;
 
     // Static start: height and roll at y0 (yaw 0, rolling) such that the vertical force and the
     // roll moment balance (Newton, finite-difference Jacobian).
@@ -309,25 +310,36 @@ fn free_wheelset_rolls_with_klingels_wavelength() {
         f0.wheels[1].vertical * 1e-3
     );
 
-    // Roll out 2.3 Klingel wavelengths: the first zero crossing is a quarter wavelength out,
-    // then two full cycles.
     let mut u = u;
     let mut integ = SemiImplicitEuler::new(5);
     let (h, max_step) = (1e-3, 5e-5);
-    let steps = (2.3 * klingel / speed / h).ceil() as usize;
+    let steps = (distance / speed / h).ceil() as usize;
     let mut lateral = Vec::with_capacity(steps + 1);
     let mut yaw = Vec::with_capacity(steps + 1);
     lateral.push((q[0], q[1]));
     yaw.push((q[0], q[4]));
-    let mut y_max: f64 = 0.0;
     for k in 0..steps {
         integ
             .advance(&mut ws, k as f64 * h, h, max_step, &mut q, &mut u)
             .unwrap();
         lateral.push((q[0], q[1]));
         yaw.push((q[0], q[4]));
-        y_max = y_max.max(q[1].abs());
     }
+    (lateral, yaw)
+}
+
+#[test]
+fn free_wheelset_rolls_with_klingels_wavelength() {
+    let m = model();
+    let (_, r0, b) = centred(m);
+    let klingel = 2.0 * PI * (r0 * b / LAMBDA).sqrt();
+    // with the roll effect the geometry's effective conicity is lambda times the roll factor
+    let lambda_eff = LAMBDA * roll_factor(r0, b);
+    let klingel_eff = 2.0 * PI * (r0 * b / lambda_eff).sqrt();
+    // 160 kN per wheel, 5 m/s, 0.8 mm; 2.3 Klingel wavelengths: the first zero crossing is a
+    // quarter wavelength out, then two full cycles.
+    let (lateral, yaw) = roll_out(m, 160e3, 5.0, 0.8e-3, 2.3 * klingel);
+    let y_max = lateral.iter().fold(0.0_f64, |a, p| a.max(p.1.abs()));
     let yc = zero_crossings(&lateral);
     let pc = zero_crossings(&yaw);
     println!(
@@ -402,5 +414,17 @@ fn free_wheelset_rolls_with_klingels_wavelength() {
     assert!(
         (ratio / (2.0 * PI / klingel) - 1.0).abs() < 0.05,
         "amplitude ratio {ratio}"
+    );
+    // Kinematic: the path in s does not depend on the speed. At half the speed the inertia
+    // forces are a quarter; a wavelength set by them would move by 3/4 of their share. The
+    // measured one moves by about 1e-5 (also unchanged at 0.025 ms): within 0.3 %.
+    let (slow, _) = roll_out(m, 160e3, 2.5, 0.8e-3, 1.3 * klingel);
+    let sc = zero_crossings(&slow);
+    assert!(sc.len() >= 3, "crossings at 2.5 m/s {sc:?}");
+    let (fast, slow) = (yc[2].0 - yc[0].0, sc[2].0 - sc[0].0);
+    println!("wavelength at 5 m/s {fast:.4} m, at 2.5 m/s {slow:.4} m");
+    assert!(
+        (slow / fast - 1.0).abs() < 3e-3,
+        "wavelength {slow} m at 2.5 m/s vs {fast} m at 5 m/s"
     );
 }
