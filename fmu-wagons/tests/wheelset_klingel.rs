@@ -24,6 +24,7 @@ use fmu_wagons::contact::wheelset::{
 };
 use fmu_wagons::dynamics::body::{slot, BodyKinematics, Inertia, Joint};
 use fmu_wagons::dynamics::integrator::{Dynamics, SemiImplicitEuler};
+use fmu_wagons::dynamics::statics::{newton, NewtonSettings};
 use fmu_wagons::track::Frame;
 
 /// Conicity of the test wheel (tests/data/klingel_profiles.py), -.
@@ -252,31 +253,29 @@ fn roll_out(
     };
 
     // Static start: height and roll at y0 (yaw 0, rolling) such that the vertical force and the
-    // roll moment balance (Newton, finite-difference Jacobian).
+    // roll moment balance (the library's Newton on a finite-difference Jacobian).
     let c = m.table().lookup(y0, 0.0).unwrap();
     let mut q = [0.0, y0, c.z - 1e-4, c.roll, 0.0];
     let u = [speed, 0.0, 0.0, 0.0, 0.0];
-    for _ in 0..20 {
-        let residual = |q: &[f64; 5], ws: &FreeWheelset| {
-            let (_, f, mo, _) = ws.loads(q, &u).unwrap();
-            [f.z, mo.x]
-        };
-        let r = residual(&q, &ws);
-        if r[0].abs() < 0.1 && r[1].abs() < 1e-3 {
-            break;
-        }
-        let mut jac = [[0.0; 2]; 2];
-        for (col, (idx, h)) in [(2usize, 1e-7), (3usize, 1e-7)].into_iter().enumerate() {
-            let mut qp = q;
-            qp[idx] += h;
-            let rp = residual(&qp, &ws);
-            jac[0][col] = (rp[0] - r[0]) / h;
-            jac[1][col] = (rp[1] - r[1]) / h;
-        }
-        let det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
-        q[2] -= (r[0] * jac[1][1] - r[1] * jac[0][1]) / det;
-        q[3] -= (jac[0][0] * r[1] - jac[1][0] * r[0]) / det;
-    }
+    // residuals scaled to 1 N and 1 N m; increments 1e-3 of 100 um and 100 urad
+    let mut x = [q[2], q[3]];
+    let report = newton(
+        |x: &[f64], r: &mut [f64]| {
+            let (_, f, mo, _) = ws.loads(&[q[0], q[1], x[0], x[1], q[4]], &u)?;
+            r[0] = f.z;
+            r[1] = mo.x;
+            Ok::<(), ContactError>(())
+        },
+        &mut x,
+        &[1e-4, 1e-4],
+        &NewtonSettings {
+            tolerance: 0.1,
+            max_iterations: 30,
+            fd_relative: 1e-3,
+        },
+    )
+    .unwrap();
+    (q[2], q[3]) = (x[0], x[1]);
     let (_, f_static, _, _) = ws.loads(&q, &u).unwrap();
     assert!(
         f_static.z.abs() < 1.0,
@@ -302,7 +301,9 @@ fn roll_out(
         )
         .unwrap();
     println!(
-        "static start: z = {:.4e} m (approach {:.1} um below the rigid pose), roll {:.4e}, Q = {:.1} / {:.1} kN",
+        "static start ({} Newton iterations): z = {:.4e} m (approach {:.1} um below the rigid \
+         pose), roll {:.4e}, Q = {:.1} / {:.1} kN",
+        report.iterations,
         q[2],
         (c.z - q[2]) * 1e6,
         q[3],
