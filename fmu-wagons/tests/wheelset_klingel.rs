@@ -18,7 +18,7 @@ use std::sync::OnceLock;
 use nalgebra::Vector3;
 
 use fmu_wagons::contact::creep::WheelsetMotion;
-use fmu_wagons::contact::geometry::WheelsetContact;
+use fmu_wagons::contact::geometry::{equivalent_conicity, WheelsetContact};
 use fmu_wagons::contact::wheelset::{
     ContactError, ContactSettings, WheelsetContactModel, WheelsetPose,
 };
@@ -123,6 +123,17 @@ fn conical_wheel_on_crowned_rail_gives_two_lambda_y_with_the_roll_effect() {
         "largest |dr / (2 lambda y) - 1| = {worst_plain:.5} (roll effect {:.5})",
         factor - 1.0
     );
+    // The library's equivalent conicity (harmonic linearisation) of a linear dr(y) is its slope
+    // / 2: lambda times the roll factor, at any amplitude in the table (0.1 %, as above).
+    for amplitude in [1e-3, 3e-3] {
+        let lambda_e = equivalent_conicity(m.table(), amplitude);
+        println!("equivalent conicity at {amplitude} m: {lambda_e:.6}");
+        assert!(
+            (lambda_e / (LAMBDA * factor) - 1.0).abs() < 1e-3,
+            "equivalent conicity {lambda_e} at {amplitude} m vs {}",
+            LAMBDA * factor
+        );
+    }
 }
 
 /// Standard gravity, m/s^2.
