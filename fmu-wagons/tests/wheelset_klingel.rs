@@ -283,6 +283,9 @@ fn roll_out(
             tolerance: 0.1,
             max_iterations: 30,
             fd_relative: 1e-3,
+            // plain Newton: both unknowns are stiff (Hertz) and the start is within 0.1 mm
+            regularization: 0.0,
+            max_change: f64::INFINITY,
         },
     )
     .unwrap();
