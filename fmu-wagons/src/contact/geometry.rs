@@ -77,19 +77,32 @@ pub struct SearchSettings {
     /// Sampling step of the gap along the wheel profile before refinement (m).
     pub wheel_step: f64,
     /// A second local gap minimum within this of the contact counts as a second contact point
-    /// (m).
+    /// (m), kept with its gap; choose it above the largest normal approach plus the gap's change
+    /// over one table step, so that points appear and vanish unloaded.
     pub two_point_tolerance: f64,
+    /// Depth scale of a merging minimum (m): a second minimum whose depth below the rise that
+    /// separates it from the touching point, `d = rise - gap`, is below
+    /// `min(merge_depth, rise - gap_touching)` is merging into its neighbour's slope (it
+    /// vanishes when `d` reaches 0); its gap is raised toward `two_point_tolerance` by the
+    /// factor `1 - d / min(..)`, so that it unloads continuously before it vanishes. About the
+    /// normal approach: a rise lower than the approach is inside one elastic patch.
+    pub merge_depth: f64,
+    /// Depth at which each point's gap-function width is measured (m), for
+    /// [`ContactPoint::width_curvature`]: about the normal approach of the loaded wheel.
+    pub width_depth: f64,
 }
 
 impl Default for SearchSettings {
     /// 0.2 mm sampling (the convergence study finds results unchanged to 1e-15 for 0.8 ... 0.1 mm
-    /// against 0.025 mm; gap minima on these profiles are several mm apart), 0.1 mm two-point tolerance (about the
-    /// Hertz approach of a heavy-haul wheel load, so a point this close is loaded in the elastic
-    /// model).
+    /// against 0.025 mm; gap minima on these profiles are several mm apart), 0.1 mm two-point
+    /// tolerance (about the Hertz approach of a heavy-haul wheel load; the wheelset model's data
+    /// use 0.5 mm), 0.05 mm merge depth.
     fn default() -> Self {
         Self {
             wheel_step: 2.0e-4,
             two_point_tolerance: 1.0e-4,
+            merge_depth: 5.0e-5,
+            width_depth: 1.0e-4,
         }
     }
 }
@@ -144,7 +157,8 @@ impl Side {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ContactPoint {
     /// Vertical gap at the rigid-contact pose (m): 0 for the touching point, > 0 (up to the
-    /// two-point tolerance) for a second point.
+    /// two-point tolerance) for a second point; a second point merging into its neighbour's
+    /// slope has it raised (see [`SearchSettings::merge_depth`]).
     pub gap: f64,
     /// Longitudinal position relative to the wheelset centre (m); nonzero with yaw.
     pub x: f64,
@@ -170,6 +184,28 @@ pub struct ContactPoint {
     pub rail_lateral_curvature: f64,
     /// Curvature of the rail in the rolling direction, 1/m (0 on straight track).
     pub rail_rolling_curvature: f64,
+    /// Relative lateral curvature of the parabola as wide as the gap function around the point
+    /// (1/m, > 0): `B_w = h cos^2(delta) / w^2` with `w` the mean of the lateral distances (along
+    /// the wheel profile, each side) at which the vertical gap has risen by `h / cos(delta)`
+    /// (the normal separation `h` = [`SearchSettings::width_depth`]); a side whose gap stops
+    /// rising first (a ridge toward a neighbouring minimum) is left out, unless both do (then
+    /// the longer distance to a ridge). Where the profiles are conformal (the local relative
+    /// curvature is zero or negative, as at the S1002 flange root on the UIC60 gauge corner)
+    /// it gives the contact ellipse its width; on a Hertzian point it is close to the local
+    /// relative curvature.
+    pub width_curvature: f64,
+    /// The point in the wheelset's terms at this rigid pose (for the creep forces, tabulated so
+    /// that the step loop needs no trigonometry): position along the axle (m, left +), ...
+    pub axle_lateral_position: f64,
+    /// ... circle angle of the point ahead of the wheel's lowest point (rad, the lead), ...
+    pub lead_angle: f64,
+    /// ... and contact angle from the axle in the point's meridian plane (rad); see
+    /// `creep::ContactPointKinematics::from_geometry`.
+    pub axle_contact_angle: f64,
+    /// Normal-contact shape at this point, filled by the owner of the table
+    /// ([`ContactTable::set_normal_shapes`], e.g. Hertz's `[a, b, approach]` at unit load and
+    /// the Hertz constant); zero from the geometry itself.
+    pub normal_shape: [f64; 4],
 }
 
 /// Contact points of one wheel: `count` (1 or 2) valid entries of `points`, ordered by the wheel
@@ -203,6 +239,20 @@ impl WheelContact {
             &p[0]
         }
     }
+}
+
+/// A wheelset's height and roll change from a rigid contact pose
+/// ([`WheelsetContact::pose_change`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseChange {
+    /// The roll axis (the yawed x axis), track frame.
+    axis: [f64; 3],
+    /// sin of the roll change.
+    sin: f64,
+    /// 1 - cos of the roll change.
+    one_minus_cos: f64,
+    /// Height change (m).
+    dz: f64,
 }
 
 /// The rigid contact geometry of the wheelset at one lateral shift and yaw.
@@ -240,14 +290,30 @@ impl WheelsetContact {
     /// surface shape: the neglected curvature term is about `kappa d^2` for a displacement `d`
     /// (1 um for d = 0.1 mm on a flange's 100 1/m).
     pub fn normal_approach(&self, side: Side, point: &ContactPoint, z: f64, roll: f64) -> f64 {
+        self.approach_after(side, point, &self.pose_change(z, roll))
+    }
+
+    /// The change from this rigid pose to height `z` and roll `roll`, for
+    /// [`Self::approach_after`] (the trigonometry of the pose once for all points).
+    pub fn pose_change(&self, z: f64, roll: f64) -> PoseChange {
+        let (sp, cp) = self.yaw.sin_cos();
+        let (sa, ca) = (roll - self.roll).sin_cos();
+        PoseChange {
+            axis: [cp, sp, 0.0],
+            sin: sa,
+            one_minus_cos: 1.0 - ca,
+            dz: z - self.z,
+        }
+    }
+
+    /// [`Self::normal_approach`] with the pose change computed once.
+    pub fn approach_after(&self, side: Side, point: &ContactPoint, change: &PoseChange) -> f64 {
         let sigma = side.sigma();
         let (sd, cd) = point.contact_angle.sin_cos();
         let n = [0.0, -sigma * sd, cd];
         let rho = [point.x, point.y - self.y, point.z - self.z];
-        let (sp, cp) = self.yaw.sin_cos();
-        let u = [cp, sp, 0.0];
+        let u = change.axis;
         // Rodrigues: Rot(u, a) rho - rho = sin a (u x rho) + (1 - cos a) u x (u x rho)
-        let (sa, ca) = (roll - self.roll).sin_cos();
         let uxr = [
             u[1] * rho[2] - u[2] * rho[1],
             u[2] * rho[0] - u[0] * rho[2],
@@ -260,9 +326,9 @@ impl WheelsetContact {
         ];
         let mut dp = [0.0; 3];
         for k in 0..3 {
-            dp[k] = sa * uxr[k] + (1.0 - ca) * uxuxr[k];
+            dp[k] = change.sin * uxr[k] + change.one_minus_cos * uxuxr[k];
         }
-        dp[2] += z - self.z;
+        dp[2] += change.dz;
         -(point.gap * cd + dp[1] * n[1] + dp[2] * n[2])
     }
 
@@ -363,6 +429,8 @@ impl WheelsetGeometry {
         }
         check_positive("wheel_step", settings.wheel_step)?;
         check_positive("two_point_tolerance", settings.two_point_tolerance)?;
+        check_positive("merge_depth", settings.merge_depth)?;
+        check_positive("width_depth", settings.width_depth)?;
         let perr = |p: &Profile, message: String| GeometryError::Profile {
             file: p.source.clone(),
             message,
@@ -780,6 +848,8 @@ impl WheelsetGeometry {
             // points within the two-point tolerance that are separated from the contact by a
             // rise of the gap (not one wide conformal minimum)
             let mut chosen = [buf[0]; 2];
+            // the gap each point reports (raised for a merging second point)
+            let mut raised = [buf[0].gap; 2];
             let mut count = 1;
             for cand in buf.iter().take(n).skip(1) {
                 if cand.gap - g0 > self.settings.two_point_tolerance {
@@ -789,26 +859,49 @@ impl WheelsetGeometry {
                     continue;
                 }
                 let bump = self.max_gap_between(side, &pose, buf[0].s_wheel, cand.s_wheel);
-                if bump - cand.gap > 0.01 * self.settings.two_point_tolerance {
+                let depth = bump - cand.gap;
+                if depth > 0.01 * self.settings.two_point_tolerance {
+                    // a shallow minimum is merging: raise its gap toward the tolerance
+                    let tol = self.settings.two_point_tolerance;
+                    let scale = self.settings.merge_depth.min(bump - g0);
+                    let f = (depth / scale).clamp(0.0, 1.0);
+                    let rel = cand.gap - g0;
                     chosen[1] = *cand;
+                    raised[1] = g0 + rel + (tol - rel).max(0.0) * (1.0 - f);
                     count = 2;
                     break;
                 }
             }
             if count == 2 && chosen[1].s_wheel > chosen[0].s_wheel {
                 chosen.swap(0, 1);
+                raised.swap(0, 1);
             }
-            let wheel = WheelContact {
+            let wside = match side {
+                Side::Left => super::creep::WheelSide::Left,
+                Side::Right => super::creep::WheelSide::Right,
+            };
+            let attitude = super::creep::WheelsetMotion {
+                yaw,
+                roll,
+                ..Default::default()
+            };
+            let mut wheel = WheelContact {
                 count,
                 points: [
-                    self.contact_point(&chosen[0], height),
+                    self.contact_point(side, &pose, &chosen[0], height),
                     if count == 2 {
-                        self.contact_point(&chosen[1], height)
+                        self.contact_point(side, &pose, &chosen[1], height)
                     } else {
                         ContactPoint::default()
                     },
                 ],
             };
+            for (p, g) in wheel.points.iter_mut().zip(raised).take(count) {
+                p.gap = g + height;
+                let offset = [p.x, p.y - y, p.z - height];
+                (p.axle_lateral_position, p.lead_angle, p.axle_contact_angle) =
+                    super::creep::wheel_point_angles(wside, &attitude, offset, p.contact_angle);
+            }
             match side {
                 Side::Left => out.left = wheel,
                 Side::Right => out.right = wheel,
@@ -831,11 +924,55 @@ impl WheelsetGeometry {
         max
     }
 
-    fn contact_point(&self, g: &GapPoint, height: f64) -> ContactPoint {
+    /// [`ContactPoint::width_curvature`] of a gap minimum `g`.
+    fn width_curvature(&self, side: Side, pose: &Pose, g: &GapPoint) -> f64 {
+        let step = 0.5 * self.settings.wheel_step;
+        let (_, cd) = (-g.rail.dv).atan().sin_cos();
+        let depth = self.settings.width_depth / cd;
+        // 25 mm each side at most (wider than any contact patch)
+        let max_steps = (0.025 / step).ceil() as usize;
+        // per side: (half-width, whether the depth was reached)
+        let mut sides = [(0.0, false); 2];
+        for (k, dir) in [-1.0, 1.0].into_iter().enumerate() {
+            let (mut prev_d, mut prev_g) = (0.0, 0.0);
+            let mut side_width = (max_steps as f64 * step, true);
+            for i in 1..=max_steps {
+                let d = i as f64 * step;
+                let Some(gp) = self.gap_at_s(side, pose, g.s_wheel + dir * d) else {
+                    side_width = (prev_d, false);
+                    break;
+                };
+                let rise = gp.gap - g.gap;
+                if rise >= depth {
+                    side_width = (prev_d + (depth - prev_g) / (rise - prev_g) * step, true);
+                    break;
+                }
+                if rise < prev_g {
+                    // a ridge toward another minimum (which carries that side) or the end
+                    side_width = (prev_d, false);
+                    break;
+                }
+                (prev_d, prev_g) = (d, rise);
+            }
+            sides[k] = (side_width.0.max(step), side_width.1);
+        }
+        // the sides that reach the depth; a side cut short by a ridge would make a minimum
+        // about to merge look arbitrarily narrow
+        let w = match (sides[0], sides[1]) {
+            ((a, true), (b, true)) => 0.5 * (a + b),
+            ((a, true), (_, false)) => a,
+            ((_, false), (b, true)) => b,
+            ((a, false), (b, false)) => a.max(b),
+        };
+        self.settings.width_depth * cd * cd / (w * w)
+    }
+
+    fn contact_point(&self, side: Side, pose: &Pose, g: &GapPoint, height: f64) -> ContactPoint {
         let w = g.wheel;
         let r = g.rail;
         let wheel_slope_norm = (1.0 + w.dv * w.dv).sqrt();
         ContactPoint {
+            width_curvature: self.width_curvature(side, pose, g),
             gap: g.gap + height,
             x: g.p[0],
             y: g.p[1],
@@ -848,6 +985,8 @@ impl WheelsetGeometry {
             wheel_rolling_curvature: 1.0 / (g.radius * wheel_slope_norm),
             rail_lateral_curvature: ProfileCurve::curvature(&r),
             rail_rolling_curvature: 0.0,
+            // filled by `assemble` (needs the height) and by the table's owner
+            ..ContactPoint::default()
         }
     }
 }
@@ -975,7 +1114,8 @@ pub struct TableSettings {
     pub y_max: f64,
     /// Lateral step (m).
     pub dy: f64,
-    /// Yaw angles from -yaw_max to +yaw_max (rad); with `yaw_nodes = 1` only yaw 0 is tabulated.
+    /// Yaw angles from -yaw_max to +yaw_max (rad); with `yaw_nodes = 1` only yaw 0 is tabulated
+    /// (and looked up: another yaw is outside the table).
     pub yaw_max: f64,
     /// Number of yaw nodes (odd, >= 1).
     pub yaw_nodes: usize,
@@ -1251,6 +1391,31 @@ impl ContactTable {
         (self.climb[j], self.climbs[j])
     }
 
+    /// Fills [`ContactPoint::normal_shape`] of every solved node point with `shape(side,
+    /// point)` (e.g. the Hertz solution at unit load), so that the step loop interpolates it
+    /// instead of solving it; stops at the first error.
+    pub fn set_normal_shapes<E>(
+        &mut self,
+        mut shape: impl FnMut(Side, &ContactPoint) -> Result<[f64; 4], E>,
+    ) -> Result<(), E> {
+        for j in 0..self.settings.yaw_nodes {
+            let [first, last] = self.computed[j];
+            for i in first..=last {
+                let node = &mut self.nodes[j * self.ny + i];
+                for side in [Side::Left, Side::Right] {
+                    let wheel = match side {
+                        Side::Left => &mut node.left,
+                        Side::Right => &mut node.right,
+                    };
+                    for k in 0..wheel.count {
+                        wheel.points[k].normal_shape = shape(side, &wheel.points[k])?;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// The gap a point absent at a corner node counts as in the interpolation (m).
     pub fn max_gap(&self) -> f64 {
         self.max_gap
@@ -1262,19 +1427,36 @@ impl ContactTable {
     /// or beyond the flange-climb limit (interpolated linearly between the yaw rows), an error:
     /// never a clamped value.
     pub fn lookup(&self, y: f64, yaw: f64) -> Result<WheelsetContact, LookupError> {
+        self.lookup_impl::<false>(y, yaw)
+    }
+
+    /// As [`Self::lookup`], interpolating only what the wheelset model's step loop reads of each
+    /// point (`gap`, `x`, `y`, `z`, `s_wheel`, `contact_angle`, `rolling_radius`, the
+    /// wheelset-frame angles and `normal_shape`); the other point fields are 0.
+    pub(crate) fn lookup_lean(&self, y: f64, yaw: f64) -> Result<WheelsetContact, LookupError> {
+        self.lookup_impl::<true>(y, yaw)
+    }
+
+    fn lookup_impl<const LEAN: bool>(
+        &self,
+        y: f64,
+        yaw: f64,
+    ) -> Result<WheelsetContact, LookupError> {
         let s = &self.settings;
         for (name, value) in [("y", y), ("yaw", yaw)] {
             if !value.is_finite() {
                 return Err(LookupError::NotFinite { name, value });
             }
         }
-        let yaw_limit = s.yaw_max * (1.0 + 1e-12);
-        if yaw.abs() > yaw_limit || (s.yaw_nodes == 1 && s.yaw_max == 0.0 && yaw != 0.0) {
+        // a table of the yaw-0 row only covers yaw 0 (using it at another yaw would drop the
+        // lead silently)
+        let yaw_max = if s.yaw_nodes > 1 { s.yaw_max } else { 0.0 };
+        if yaw.abs() > yaw_max * (1.0 + 1e-12) {
             return Err(LookupError::OutsideTable {
                 name: "yaw",
                 value: yaw,
-                min: -s.yaw_max,
-                max: s.yaw_max,
+                min: -yaw_max,
+                max: yaw_max,
             });
         }
         let (j0, wyaw, nyaw) = if s.yaw_nodes > 1 {
@@ -1361,7 +1543,7 @@ impl ContactTable {
         out.roll = corners.iter().map(|(n, w)| n.roll * w).sum();
         out.z = corners.iter().map(|(n, w)| n.z * w).sum();
         for side in [Side::Left, Side::Right] {
-            let wheel = self.interpolate_wheel(side, corners);
+            let wheel = self.interpolate_wheel::<LEAN>(side, corners);
             match side {
                 Side::Left => out.left = wheel,
                 Side::Right => out.right = wheel,
@@ -1371,12 +1553,20 @@ impl ContactTable {
     }
 
     /// One wheel's points from the corner nodes (see [`Self::lookup`]).
-    fn interpolate_wheel(&self, side: Side, corners: &[(&WheelsetContact, f64)]) -> WheelContact {
+    fn interpolate_wheel<const LEAN: bool>(
+        &self,
+        side: Side,
+        corners: &[(&WheelsetContact, f64)],
+    ) -> WheelContact {
         const MAX_CLUSTERS: usize = 4;
         let jump = self.settings.jump;
         let mut clusters = [Cluster::default(); MAX_CLUSTERS];
         let mut n = 0;
         for (ci, (node, w)) in corners.iter().enumerate() {
+            if *w == 0.0 {
+                // contributes nothing (its own points would be dropped below)
+                continue;
+            }
             let bit = 1u8 << ci;
             for p in node.wheel(side).points() {
                 // the nearest cluster within `jump` that has no point of this corner yet
@@ -1400,38 +1590,54 @@ impl ContactTable {
                     None => continue,
                 };
                 let c = &mut clusters[k];
-                c.sum = c.sum.add_scaled(p, *w);
+                if LEAN {
+                    c.sum.accumulate_lean(p, *w);
+                } else {
+                    c.sum.accumulate(p, *w);
+                }
                 c.weight += w;
                 c.corners |= bit;
             }
         }
         // the interpolated points: mean over the corners holding them, the gap with max_gap at
         // the others; drop those without weight (present only at zero-weight corners)
-        let mut pts = [ContactPoint::default(); MAX_CLUSTERS];
-        let mut m = 0;
-        for c in &clusters[..n] {
+        // keep the two smallest gaps (a third point would need three minima within max_gap)
+        let gap_of = |c: &Cluster| c.sum.gap + (1.0 - c.weight).max(0.0) * self.max_gap;
+        let (mut first, mut second): (Option<usize>, Option<usize>) = (None, None);
+        for (k, c) in clusters[..n].iter().enumerate() {
             if c.weight <= 0.0 {
                 continue;
             }
-            let mut p = ContactPoint::default().add_scaled(&c.sum, 1.0 / c.weight);
-            p.gap = c.sum.gap + (1.0 - c.weight).max(0.0) * self.max_gap;
-            pts[m] = p;
-            m += 1;
+            let g = gap_of(c);
+            if first.is_none_or(|f| g < gap_of(&clusters[f])) {
+                second = first;
+                first = Some(k);
+            } else if second.is_none_or(|f| g < gap_of(&clusters[f])) {
+                second = Some(k);
+            }
         }
-        // keep the two smallest gaps (a third point would need three minima within max_gap)
-        pts[..m].sort_by(|a, b| a.gap.total_cmp(&b.gap));
-        let count = m.min(2);
-        let mut wheel = WheelContact {
-            count,
-            points: [
-                pts[0],
-                if count == 2 {
-                    pts[1]
-                } else {
-                    ContactPoint::default()
-                },
-            ],
+        let point = |k: usize| {
+            let c = &clusters[k];
+            let mut p = c.sum;
+            if LEAN {
+                p = ContactPoint::default();
+                p.accumulate_lean(&c.sum, 1.0 / c.weight);
+            } else {
+                p.scale(1.0 / c.weight);
+            }
+            p.gap = gap_of(c);
+            p
         };
+        let mut wheel = WheelContact::default();
+        if let Some(f) = first {
+            wheel.points[0] = point(f);
+            wheel.count = 1;
+        }
+        if let Some(f) = second {
+            wheel.points[1] = point(f);
+            wheel.count = 2;
+        }
+        let count = wheel.count;
         if count == 2 && wheel.points[1].s_wheel > wheel.points[0].s_wheel {
             wheel.points.swap(0, 1);
         }
@@ -1465,6 +1671,33 @@ fn climb_bisection(
 }
 
 impl ContactPoint {
+    /// `self += w p`, field by field.
+    fn accumulate(&mut self, p: &ContactPoint, w: f64) {
+        *self = std::mem::take(self).add_scaled(p, w);
+    }
+
+    /// `self += w p` for the fields of [`ContactTable::lookup_lean`].
+    fn accumulate_lean(&mut self, p: &ContactPoint, w: f64) {
+        self.gap += w * p.gap;
+        self.x += w * p.x;
+        self.y += w * p.y;
+        self.z += w * p.z;
+        self.s_wheel += w * p.s_wheel;
+        self.contact_angle += w * p.contact_angle;
+        self.rolling_radius += w * p.rolling_radius;
+        self.axle_lateral_position += w * p.axle_lateral_position;
+        self.lead_angle += w * p.lead_angle;
+        self.axle_contact_angle += w * p.axle_contact_angle;
+        for k in 0..4 {
+            self.normal_shape[k] += w * p.normal_shape[k];
+        }
+    }
+
+    /// `self *= f`, field by field.
+    fn scale(&mut self, f: f64) {
+        *self = ContactPoint::default().add_scaled(self, f);
+    }
+
     fn add_scaled(mut self, p: &ContactPoint, w: f64) -> Self {
         self.gap += w * p.gap;
         self.x += w * p.x;
@@ -1478,6 +1711,13 @@ impl ContactPoint {
         self.wheel_rolling_curvature += w * p.wheel_rolling_curvature;
         self.rail_lateral_curvature += w * p.rail_lateral_curvature;
         self.rail_rolling_curvature += w * p.rail_rolling_curvature;
+        self.width_curvature += w * p.width_curvature;
+        self.axle_lateral_position += w * p.axle_lateral_position;
+        self.lead_angle += w * p.lead_angle;
+        self.axle_contact_angle += w * p.axle_contact_angle;
+        for k in 0..4 {
+            self.normal_shape[k] += w * p.normal_shape[k];
+        }
         self
     }
 }
