@@ -134,3 +134,30 @@ fn quasi_static_curving_balance_in_the_200_m_circle() {
     // contact begins near 6 mm.
     assert!(lead_y < -0.005, "leading wheelset y = {lead_y}");
 }
+
+/// In a cant ramp the rails roll with the track frame: a wheelset centred on them and moving
+/// with the frame (no rate relative to it) has no approach rate and no creepage from that
+/// roll, so its two wheels carry equal loads and no net lateral force (the symmetric pose).
+/// Before the fix the frame's roll rate s' dphi/ds (0.04 rad/s at 18.5 m/s in the 160 mm
+/// ramp) entered the contact as a wheelset roll: +-2.3 % on Q and 1.5 kN of lateral force.
+#[test]
+fn the_frames_roll_in_a_cant_ramp_is_not_a_wheelset_motion() {
+    let (mut g, _) = load();
+    let s0 = 28_025.0;
+    let (q, u) = g.initial_guess(&[s0, s0 - 10.5, s0 - 21.0, s0 - 31.5], 18.5);
+    let mut a = vec![0.0; g.dofs];
+    g.evaluate(0.0, &q, &u, &mut a).unwrap();
+    let ws = WagonGroup::body_index(0, layout::WHEELSET);
+    let frame = g.kinematics()[ws].frame;
+    assert!(
+        frame.omega.x.abs() > 1e-3,
+        "axle 1 of wagon 120 is in the ramp"
+    );
+    let w = &g.wheel_forces[0];
+    let (ql, qr) = (w.wheels[0].vertical, w.wheels[1].vertical);
+    assert!(ql > 50e3, "loaded: Q = {ql}");
+    // Symmetric pose: equal within 1e-4 (the curving yaw rate V kappa leaves 5e-5 through
+    // the spin balance), 200 times below the error fixed. (A net lateral force of about
+    // 0.5 kN remains: the spin creepage of the yaw rate V kappa, the same sign on both wheels.)
+    assert!((ql / qr - 1.0).abs() < 1e-4, "QL {ql} QR {qr}");
+}

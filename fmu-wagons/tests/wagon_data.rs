@@ -41,7 +41,13 @@ fn shipped_file_parses() {
     let d = WagonData::load(&WagonData::shipped_path()).unwrap();
     assert_eq!(d.spring_nest.coils, 7);
     assert_eq!(d.friction_wedge.wedges_per_side, 2);
-    assert!(d.contact.is_empty() && d.solver.is_empty());
+    // The [contact] and [solver] sections are typed by their users; both must parse there.
+    let name = WagonData::shipped_path().display().to_string();
+    let solver = fmu_wagons::group::SolverSettings::from_table(&d.solver, &name).unwrap();
+    assert!(solver.max_step > 0.0);
+    let contact: fmu_wagons::contact::wheelset::ContactSettings =
+        toml::Value::Table(d.contact.clone()).try_into().unwrap();
+    assert!(contact.normal_damping > 0.0);
 }
 
 #[test]

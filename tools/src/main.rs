@@ -1,10 +1,11 @@
-//! `cargo run --release -p tools -- <command>`: the packer and the contact tools.
+//! `cargo run --release -p tools -- <command>`: the packer, the contact tools and the wagon statics.
 
 use clap::{Parser, Subcommand};
 
 mod contact_table;
 mod creep_curve;
 mod package;
+mod wagon_statics;
 
 #[derive(Parser)]
 #[command(
@@ -24,6 +25,9 @@ enum Command {
     ContactTable(contact_table::Args),
     /// Print a creep-force curve as CSV.
     CreepCurve(creep_curve::Args),
+    /// Solve the wagon group's static equilibrium on tangent track: CSV of the 32 wheel loads,
+    /// then the pad and spring deflections as comment lines.
+    WagonStatics(wagon_statics::Args),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -31,5 +35,6 @@ fn main() -> anyhow::Result<()> {
         Command::Package(a) => package::run(a),
         Command::ContactTable(a) => contact_table::run(a),
         Command::CreepCurve(a) => creep_curve::run(a),
+        Command::WagonStatics(a) => wagon_statics::run(a),
     }
 }

@@ -86,6 +86,8 @@ pub struct BodyKinematics {
     /// Angular velocity of the body axes (a wheelset: of its non-spinning axle frame), global
     /// axes, rad/s.
     pub angular_velocity: Vector3<f64>,
+    /// The rate of the body's arc length, ds/dt, m/s.
+    pub s_rate: f64,
     /// The same in body axes.
     omega_body: Vector3<f64>,
     /// Translational Jacobian (track axes) and bias.
@@ -149,6 +151,7 @@ impl BodyKinematics {
             rotation,
             velocity,
             angular_velocity: rotation * omega_body,
+            s_rate: sd,
             omega_body,
             a_t,
             b_t,

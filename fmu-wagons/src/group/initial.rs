@@ -60,6 +60,10 @@ pub struct QuasiStatic {
     pub iterations: usize,
     /// Final residual (units of g).
     pub residual: f64,
+    /// Largest difference between a carbody's longitudinal acceleration and the common one,
+    /// m/s^2: the carbodies' arc lengths are held by the rigid-chain balance, so this says how
+    /// well the multibody geometry agrees with it (a start-up transient in the gears if not).
+    pub carbody_residual: f64,
 }
 
 impl WagonGroup {
@@ -191,6 +195,12 @@ impl WagonGroup {
             q[i] = x[k];
         }
         self.evaluate(0.0, &q, &u0, &mut acc)?;
+        let carbody_residual = self
+            .bodies
+            .iter()
+            .filter(|b| b.kind == BodyKind::Carbody)
+            .map(|b| (acc[b.offset + slot::S] - a_c).abs())
+            .fold(0.0, f64::max);
         // Frictionless trial states are the relaxed ones; the gears were evaluated from the
         // unloaded state, i.e. on their loading envelopes.
         self.relax_friction();
@@ -203,6 +213,7 @@ impl WagonGroup {
             acceleration: a_c,
             iterations: report.iterations,
             residual: report.residual,
+            carbody_residual,
         })
     }
 
@@ -259,12 +270,12 @@ impl WagonGroup {
         let wheelsets = mass_of(|k| matches!(k, BodyKind::Wheelset { .. }));
         let carbody = mass_of(|k| matches!(k, BodyKind::Carbody));
         let bolsters = mass_of(|k| matches!(k, BodyKind::Bolster { .. }));
-        let (k_pad, k_nest, k_plate) = self.support_stiffness();
+        let (k_pad, k_nest, k_plate, nest_preload) = self.support_stiffness();
         // Hertz approach of a wheel under an eighth of the wagon, from the contact model's
         // law at the centred pose is not needed exactly: 0.15 mm is the order for 32.5 t axles.
         let hertz = 1.5e-4;
         let pad = (total - wheelsets) * g / 8.0 / k_pad;
-        let nest = (carbody + bolsters) * g / 4.0 / k_nest;
+        let nest = ((carbody + bolsters) * g / 4.0 - nest_preload) / k_nest;
         let plate = carbody * g / 2.0 / k_plate;
         for b in &self.bodies {
             let dz = match b.kind {

@@ -46,6 +46,10 @@ pub const WAGONS: usize = 4;
 /// Wheelsets in the group.
 pub const WHEELSETS: usize = 4 * WAGONS;
 
+/// One kind of element's share of the load on a body: its name, force (N) and moment (N m) in
+/// the body's track axes (see [`WagonGroup::breakdown`]).
+pub type ForceShare = (&'static str, Vector3<f64>, Vector3<f64>);
+
 /// Direction of the boundary forces (DESIGN.md `boundary.force_direction`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ForceDirection {
@@ -178,7 +182,6 @@ pub struct WagonGroup {
     /// Front pivot of the front wagon and rear pivot of the rear wagon (carbody-fixed).
     front_pivot: Vector3<f64>,
     rear_pivot: Vector3<f64>,
-    pivot_height: f64,
     resistance: Vec<WagonResistance>,
     inv_v_reg: f64,
     /// Where the track frame's Omega jumps, and per body how many of them lie behind it.
@@ -279,7 +282,13 @@ impl WagonGroup {
         let mut plates = Vec::new();
         let mut bearings = Vec::new();
         let pad = AdapterPad::from_data(wagon);
-        let nest = SpringNest::from_data(wagon);
+        // The data's heights are those of the loaded wagon (SIMPACK's nominal-force practice):
+        // each nest carries its share of the sprung weight above it at the reference position.
+        let nest = SpringNest::from_data(wagon).with_preload(Vector3::new(
+            0.0,
+            0.0,
+            (wagon.carbody.mass + 2.0 * wagon.bolster.mass) * gravity / 4.0,
+        ));
         let gib = BolsterGib::from_data(wagon);
         let plate = CentrePlate::from_data(wagon);
         let bearing = SideBearing::from_data(wagon);
@@ -432,11 +441,10 @@ impl WagonGroup {
             gear_trial: vec![GearState::default(); WAGONS - 1],
             front_pivot: pivot_front - cb_nominal,
             rear_pivot: pivot_rear - cb_nominal,
-            pivot_height: g.coupler_pivot_height,
             resistance,
             inv_v_reg: 1.0 / scenario.solver.resistance_regularisation_speed,
             kinks: route.kinks(),
-            kink_index: vec![0; n_bodies],
+            kink_index: vec![usize::MAX; n_bodies],
             route,
             inputs: BoundaryInputs {
                 front_force: 0.0,
@@ -499,13 +507,14 @@ impl WagonGroup {
                     - self.route.abs_curvature_integral(s - r.half_length))
     }
 
-    /// Vertical stiffness of one adapter pad, one spring nest and one centre plate, N/m (for
-    /// the static solve's starting guess).
-    pub fn support_stiffness(&self) -> (f64, f64, f64) {
+    /// Vertical stiffness of one adapter pad, one spring nest and one centre plate, N/m, and
+    /// the nest's preload, N (for the static solve's starting guess).
+    pub fn support_stiffness(&self) -> (f64, f64, f64, f64) {
         (
             self.pads[0].element.stiffness.z,
             self.springs[0].element.stiffness.z,
             self.plates[0].element.vertical_stiffness,
+            self.springs[0].element.preload.z,
         )
     }
 
@@ -519,6 +528,58 @@ impl WagonGroup {
     /// Wheelset spin inertia about its axle (kg m^2) and rolling radius (m).
     pub fn wheelset_spin(&self) -> (f64, f64) {
         (self.spin_inertia, self.rolling_radius)
+    }
+
+    /// Move every carbody's centre of mass `dy` (m, left +) from the carbody centreline (an
+    /// off-centre load): the carbody's attachment points stay where they are on the body.
+    pub fn offset_carbody_mass(&mut self, dy: f64) {
+        let shift = Vector3::new(0.0, dy, 0.0);
+        let is_carbody = |b: &BodySpec| b.kind == BodyKind::Carbody;
+        for b in self.bodies.iter_mut().filter(|b| is_carbody(b)) {
+            b.nominal += shift;
+        }
+        let bodies = &self.bodies;
+        for l in self.plates.iter_mut() {
+            if is_carbody(&bodies[l.b]) {
+                l.rb -= shift;
+            }
+        }
+        for l in self.bearings.iter_mut() {
+            if is_carbody(&bodies[l.b]) {
+                l.rb -= shift;
+            }
+        }
+        for c in self.couplers.iter_mut() {
+            c.r_rear -= shift;
+            c.r_front -= shift;
+        }
+        self.front_pivot -= shift;
+        self.rear_pivot -= shift;
+    }
+
+    /// Deflections of the adapter pads and spring nests of the last evaluation: name and the
+    /// relative displacement of the upper body to the lower one in the element's axes (m; z negative when
+    /// compressed). Pads: side frame relative to the wheelset's axle box, springs: bolster
+    /// relative to the side frame's seat.
+    pub fn deflections(&self) -> Vec<(String, Vector3<f64>)> {
+        let mut out = Vec::new();
+        for l in &self.pads {
+            // B (wheelset) relative to A (side frame): the pad compresses when A comes down.
+            out.push((
+                format!("pad {}", self.bodies[l.b].describe(self.front_wagon)),
+                -self.relative(l).displacement,
+            ));
+        }
+        for l in &self.springs {
+            out.push((
+                format!(
+                    "spring nest {}",
+                    self.bodies[l.a].describe(self.front_wagon)
+                ),
+                self.relative(l).displacement,
+            ));
+        }
+        out
     }
 
     /// Number of bodies.
@@ -616,7 +677,9 @@ impl WagonGroup {
         let f = ra * w.force;
         let m = ra * w.moment;
         let arm_b = self.kin[l.b].rotation * l.rb;
-        let arm_a = ra * l.ra;
+        // The reaction acts at the same point as the action (B's), so the pair carries no
+        // spurious couple (P_B - P_A) x f when the element is deflected.
+        let arm_a = self.kin[l.b].position + arm_b - self.kin[l.a].position;
         self.force[l.b] += f;
         self.moment[l.b] += m + arm_b.cross(&f);
         self.force[l.a] -= f;
@@ -670,7 +733,7 @@ impl WagonGroup {
         q: &[f64],
         u: &[f64],
         body: usize,
-    ) -> Result<Vec<(&'static str, Vector3<f64>, Vector3<f64>)>, GroupError> {
+    ) -> Result<Vec<ForceShare>, GroupError> {
         self.frames(t, q, u)?;
         let rt = self.kin[body].frame.rotation.transpose();
         let mut out = Vec::new();
@@ -802,14 +865,19 @@ impl WagonGroup {
             };
             let v = kin.track_velocity();
             let w = kin.track_angular_velocity();
+            // Velocities relative to the rails: the frame's roll about the centreline (the
+            // cant ramp, s' Omega_x) carries the rails with it, so it changes neither the
+            // approach nor the slip. The forward speed and the yaw rate stay absolute: the
+            // rails do not move along or turn with the wheelset (the creepage's V kappa).
+            let roll_frame = kin.s_rate * kin.frame.omega.x;
             let motion = WheelsetMotion {
                 forward_speed: v.x,
-                lateral_velocity: v.y,
-                vertical_velocity: v.z,
+                lateral_velocity: v.y + roll_frame * p.z,
+                vertical_velocity: v.z - roll_frame * p.y,
                 yaw,
                 yaw_rate: w.z,
                 roll,
-                roll_rate: w.x,
+                roll_rate: w.x - roll_frame,
             };
             let torque = self.spin_inertia * ws.accel / self.rolling_radius;
             let r = match self.contact.evaluate(&pose, &motion, torque, ws.spin) {
@@ -936,7 +1004,16 @@ impl WagonGroup {
                     .route
                     .kinematics_hinted(neighbour.0, &mut self.pivot_hints[which]);
                 let f = frame_from_route(neighbour.0, &k);
-                let target = f.to_global(&Vector3::new(0.0, neighbour.1, self.pivot_height));
+                // The neighbour's pivot at the height of the group's own (loaded) pivot above
+                // its track plane: a height difference of the unloaded data would tilt the line.
+                let cb = if which == 0 {
+                    Self::body_index(0, CARBODY)
+                } else {
+                    Self::body_index(WAGONS - 1, CARBODY)
+                };
+                let fc = &self.kin[cb].frame;
+                let height = (fc.rotation.transpose() * (p - fc.position)).z;
+                let target = f.to_global(&Vector3::new(0.0, neighbour.1, height));
                 let d = target - p;
                 let n = d.norm();
                 if n > 1e-9 {
@@ -956,21 +1033,40 @@ impl WagonGroup {
         u: &[f64],
         a: &mut [f64],
     ) -> Result<(), GroupError> {
-        self.frames(t, q, u)?;
-        self.suspension();
-        self.contact(t)?;
-        self.couplers();
+        self.stage_frames(t, q, u)?;
+        self.stage_suspension();
+        self.stage_contact(t)?;
+        self.stage_couplers();
+        self.stage_dynamics(t, a)
+    }
+
+    /// Stage 1 of [`WagonGroup::evaluate`] (public for the benchmark's breakdown): frames,
+    /// kinematics, gravity.
+    pub fn stage_frames(&mut self, t: f64, q: &[f64], u: &[f64]) -> Result<(), GroupError> {
+        self.frames(t, q, u)
+    }
+
+    /// Stage 2: the bogie elements (after [`WagonGroup::stage_frames`]).
+    pub fn stage_suspension(&mut self) {
+        self.suspension()
+    }
+
+    /// Stage 3: wheel-rail contact at the 16 wheelsets.
+    pub fn stage_contact(&mut self, t: f64) -> Result<(), GroupError> {
+        self.contact(t)
+    }
+
+    /// Stage 4: draft gears, boundary forces, resistances.
+    pub fn stage_couplers(&mut self) {
+        self.couplers()
+    }
+
+    /// Stage 5: every body's equations of motion in its frame give the accelerations `a`.
+    pub fn stage_dynamics(&mut self, t: f64, a: &mut [f64]) -> Result<(), GroupError> {
         for i in 0..self.bodies.len() {
             let b = &self.bodies[i];
             let spin = match b.kind {
-                BodyKind::Wheelset { .. } => {
-                    let k = (b.wagon) * 4
-                        + match b.kind {
-                            BodyKind::Wheelset { axle } => axle,
-                            _ => 0,
-                        };
-                    self.wheelsets[k].spin_trial
-                }
+                BodyKind::Wheelset { axle } => self.wheelsets[b.wagon * 4 + axle].spin_trial,
                 _ => 0.0,
             };
             let acc = self.kin[i].accelerations(
@@ -1004,6 +1100,11 @@ impl WagonGroup {
         for i in 0..self.bodies.len() {
             let o = self.bodies[i].offset;
             let s = q[o + slot::S];
+            if self.kink_index[i] == usize::MAX {
+                // Not located yet (a state set from outside): locate, nothing was crossed.
+                self.kink_index[i] = self.kinks.partition_point(|&k| k <= s);
+                continue;
+            }
             let mut k = self.kink_index[i];
             // kink_index[i] = number of kinks behind the body.
             let before = k;
@@ -1035,6 +1136,7 @@ impl WagonGroup {
             let sd = u6[slot::S];
             let p = Vector3::new(0.0, q6[slot::Y], q6[slot::Z]);
             let dv = d_omega.cross(&p) * (-sd);
+            u6[slot::S] += dv.x;
             u6[slot::Y] += dv.y;
             u6[slot::Z] += dv.z;
             let rb = crate::dynamics::body::relative_rotation(
