@@ -212,10 +212,12 @@ pub struct CentrePlateData {
     pub rim_clearance: f64,
     /// Lateral / longitudinal stiffness beyond the rim clearance, N/m.
     pub rim_stiffness: f64,
-    /// Yaw friction coefficient.
+    /// Friction coefficient of the plate in its bowl (yaw torque and horizontal sliding).
     pub yaw_friction: f64,
     /// Stick stiffness of the yaw friction slider, N m/rad.
     pub yaw_stick_stiffness: f64,
+    /// Stick stiffness of the horizontal friction slider, N/m.
+    pub horizontal_stick_stiffness: f64,
 }
 
 /// One roller side bearing.
@@ -504,6 +506,10 @@ impl WagonData {
         positive("centre_plate.rim_stiffness", cp.rim_stiffness)?;
         non_negative("centre_plate.yaw_friction", cp.yaw_friction)?;
         positive("centre_plate.yaw_stick_stiffness", cp.yaw_stick_stiffness)?;
+        positive(
+            "centre_plate.horizontal_stick_stiffness",
+            cp.horizontal_stick_stiffness,
+        )?;
 
         let sb = &self.side_bearing;
         non_negative("side_bearing.gap", sb.gap)?;

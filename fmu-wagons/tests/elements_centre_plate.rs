@@ -96,18 +96,61 @@ fn one_side_lifts_off() {
 #[test]
 fn rim_stop_beyond_the_clearance() {
     let p = plate();
+    // 1 mm compression: N = 876 kN, friction cap 0.2 N = 175.2 kN
+    let n = 876e6 * 0.001;
     let h = |u: Vector3<f64>| {
-        p.evaluate(&CentrePlateState::default(), &motion(u, Vector3::zeros()))
-            .0
-            .force
+        let (f, _) =
+            p.evaluate_detailed(&CentrePlateState::default(), &motion(u, Vector3::zeros()));
+        let fr = f.horizontal_friction;
+        (f.wrench.force - Vector3::new(fr[0], fr[1], 0.0), fr)
     };
-    assert_eq!(h(Vector3::new(0.0029, 0.0, -0.001)).x, 0.0);
-    // 1 mm beyond the 3 mm clearance: 175 kN, radial, any direction (1e-6 relative)
-    let f = h(Vector3::new(0.004, 0.0, -0.001));
-    assert!((f.x + 175e3).abs() < 0.2 && f.y == 0.0);
+    assert_eq!(
+        h(Vector3::new(0.0029, 0.0, -0.001)).0.x,
+        0.0,
+        "inside the clearance: no rim"
+    );
+    // 1 mm beyond the 3 mm clearance: 175 kN, radial, any direction (0.2 N: rounding)
+    let (rim, fr) = h(Vector3::new(0.004, 0.0, -0.001));
+    assert!((rim.x + 175e3).abs() < 0.2 && rim.y == 0.0);
+    // and the friction, slid to its cap mu N against the motion
+    assert!((fr[0] + 0.2 * n).abs() < 1e-6 * n && fr[1] == 0.0);
     let d = 0.004 / 2f64.sqrt();
-    let f = h(Vector3::new(-d, d, -0.001));
-    assert!((f.x - 175e3 / 2f64.sqrt()).abs() < 0.2 && (f.y + 175e3 / 2f64.sqrt()).abs() < 0.2);
+    let (rim, fr) = h(Vector3::new(-d, d, -0.001));
+    assert!((rim.x - 175e3 / 2f64.sqrt()).abs() < 0.2 && (rim.y + 175e3 / 2f64.sqrt()).abs() < 0.2);
+    assert!((fr[0].hypot(fr[1]) - 0.2 * n).abs() < 1e-6 * n);
+}
+
+#[test]
+fn horizontal_friction_holds_then_slides_at_mu_n() {
+    let p = plate();
+    let n = 876e6 * 0.001;
+    let cap = 0.2 * n;
+    let k = p.horizontal_stick_stiffness;
+    let travel = cap / k; // 1.75 mm of stick before sliding
+                          // push laterally to 1.5 x the stick travel, still inside the 3 mm rim clearance
+    assert!(1.5 * travel < 0.003);
+    let mut state = CentrePlateState::default();
+    let mut last = 0.0;
+    for i in 0..=100 {
+        let y = 1.5 * travel * i as f64 / 100.0;
+        let (f, next) = p.evaluate_detailed(
+            &state,
+            &motion(Vector3::new(0.0, y, -0.001), Vector3::zeros()),
+        );
+        state = next;
+        last = f.wrench.force.y;
+        if y < travel * (1.0 - 1e-9) {
+            assert!((last + k * y).abs() < 1e-6 * cap, "stick at {y}");
+        }
+    }
+    assert!((last + cap).abs() < 1e-9 * cap, "sliding at mu N: {last}");
+    // unloading from the slid position is elastic: back by one stick travel, zero force
+    let y = 0.5 * travel;
+    let (f, _) = p.evaluate_detailed(
+        &state,
+        &motion(Vector3::new(0.0, y, -0.001), Vector3::zeros()),
+    );
+    assert!(f.wrench.force.y.abs() < 1e-6 * cap, "{}", f.wrench.force.y);
 }
 
 #[test]

@@ -13,10 +13,15 @@
 //!   delta) cos(phi - phi0) = 2 a sin alpha + b (alpha + sin alpha cos alpha) (alpha = pi in full
 //!   contact: 2 pi a and pi b). In full contact this is a vertical spring K and a roll and pitch
 //!   stiffness K R^2 / 2; beyond that one side lifts off and the moment saturates.
-//! - horizontal: free within the rim clearance c (radially), then -k_rim (rho - c) along the
-//!   radial direction of (u_x, u_y).
+//! - horizontal: the plate's friction in its bowl, an isotropic elasto-plastic slider on
+//!   (u_x, u_y) with stick stiffness k_h, capped at mu N; in parallel the rim, free within the
+//!   radial clearance c, then -k_rim (rho - c) along the radial direction of (u_x, u_y). Without
+//!   the friction the carbody would float freely within the clearance (no stiffness at all on
+//!   tangent track, a singular static equilibrium).
 //! - yaw: an elasto-plastic slider on the relative yaw angle, stick stiffness k_psi, breakaway
 //!   torque mu N (2/3) R (a disc of radius R under uniform pressure), N the ring's vertical force.
+//!   The yaw and horizontal sliders share mu but not their capacity (the coupling of sliding and
+//!   turning on one face is neglected).
 
 use std::f64::consts::PI;
 
@@ -25,11 +30,13 @@ use nalgebra::Vector3;
 use super::{slider, RelativeMotion, Wrench};
 use crate::data::WagonData;
 
-/// The hidden state of the centre plate: the yaw friction slider's slip angle, rad.
+/// The hidden state of the centre plate: its friction sliders' slip coordinates.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CentrePlateState {
     /// Relative yaw angle at which the yaw slider is unstressed, rad.
     pub yaw_slip: f64,
+    /// Horizontal position (x, y) at which the horizontal slider is unstressed, m.
+    pub horizontal_slip: [f64; 2],
 }
 
 /// One centre plate.
@@ -47,6 +54,8 @@ pub struct CentrePlate {
     pub yaw_friction: f64,
     /// Stick stiffness of the yaw slider, N m/rad.
     pub yaw_stick_stiffness: f64,
+    /// Stick stiffness of the horizontal slider, N/m.
+    pub horizontal_stick_stiffness: f64,
 }
 
 /// The centre plate's forces, for tests and outputs.
@@ -60,6 +69,9 @@ pub struct CentrePlateForces {
     pub contact_half_angle: f64,
     /// The yaw friction's breakaway torque mu N (2/3) R at this normal force, N m.
     pub breakaway_torque: f64,
+    /// The horizontal friction force on the carbody (x, y), N (the rest of the horizontal
+    /// force is the rim's).
+    pub horizontal_friction: [f64; 2],
 }
 
 impl CentrePlate {
@@ -73,6 +85,7 @@ impl CentrePlate {
             rim_stiffness: c.rim_stiffness,
             yaw_friction: c.yaw_friction,
             yaw_stick_stiffness: c.yaw_stick_stiffness,
+            horizontal_stick_stiffness: c.horizontal_stick_stiffness,
         }
     }
 
@@ -138,19 +151,36 @@ impl CentrePlate {
             (0.0, 0.0)
         };
 
+        // horizontal friction: isotropic slider, capped at mu N
+        let kh = self.horizontal_stick_stiffness;
+        let [sx, sy] = state.horizontal_slip;
+        let (tx, ty) = (-kh * (u.x - sx), -kh * (u.y - sy));
+        let trial = tx.hypot(ty);
+        let cap = self.yaw_friction * normal;
+        let (hx, hy, horizontal_slip) = if trial <= cap {
+            (tx, ty, state.horizontal_slip)
+        } else {
+            let (hx, hy) = (tx * cap / trial, ty * cap / trial);
+            (hx, hy, [u.x + hx / kh, u.y + hy / kh])
+        };
+
         let breakaway = self.yaw_friction * normal * (2.0 / 3.0) * r;
         let (mz, yaw_slip) = slider(self.yaw_stick_stiffness, th.z, state.yaw_slip, breakaway);
         (
             CentrePlateForces {
                 wrench: Wrench {
-                    force: Vector3::new(fx, fy, normal),
+                    force: Vector3::new(fx + hx, fy + hy, normal),
                     moment: Vector3::new(mx, my, mz),
                 },
                 normal_force: normal,
                 contact_half_angle: alpha,
                 breakaway_torque: breakaway,
+                horizontal_friction: [hx, hy],
             },
-            CentrePlateState { yaw_slip },
+            CentrePlateState {
+                yaw_slip,
+                horizontal_slip,
+            },
         )
     }
 }
