@@ -176,3 +176,46 @@ fn evaluate_has_no_side_effect_and_rear_mirrors_front() {
         "{dn}"
     );
 }
+
+#[test]
+fn equilibrium_holds_over_random_motion() {
+    // A random walk of the bolster (vertical +-60 mm, towards/away from the column +-8 mm) with
+    // the state committed at every step: the wedge must always find its seated equilibrium, and
+    // it must be one: the along-slope balance to 1e-9 of the preload, both friction forces
+    // within their cones, both normal forces compressive.
+    let wedge = FrictionWedge::from_data(&data(), ColumnSide::Ahead);
+    let (s, c) = wedge.slope_angle.sin_cos();
+    let p0 = wedge.control_spring_preload;
+    let mut seed: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut uniform = move || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let (mut w, mut g) = (0.0f64, 0.0f64);
+    let mut state = WedgeState::default();
+    let mut slid = [0usize; 2];
+    for _ in 0..20000 {
+        w = (w + 0.002 * uniform()).clamp(-0.06, 0.06);
+        g = (g + 0.0005 * uniform()).clamp(-0.008, 0.008);
+        let m = RelativeMotion::displaced(Vector3::new(g, 0.0, w));
+        let (f, next) = wedge.evaluate_detailed(&state, &m);
+        assert!(f.seated, "loose at w {w} g {g}");
+        let residual =
+            f.control_spring * c - f.column_normal * s + f.column_friction * c + f.slope_friction;
+        assert!(
+            residual.abs() < 1e-9 * p0,
+            "residual {residual} at w {w} g {g}"
+        );
+        assert!(f.column_normal > 0.0 && f.slope_normal > 0.0);
+        assert!(f.column_friction.abs() <= wedge.column_friction * f.column_normal * (1.0 + 1e-9));
+        assert!(f.slope_friction.abs() <= wedge.slope_friction * f.slope_normal * (1.0 + 1e-9));
+        for (k, sliding) in f.sliding.iter().enumerate() {
+            slid[k] += usize::from(*sliding);
+        }
+        state = next;
+    }
+    // the walk exercised both faces' sliding
+    assert!(slid[0] > 1000 && slid[1] > 100, "{slid:?}");
+}

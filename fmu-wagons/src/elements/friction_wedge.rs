@@ -114,6 +114,9 @@ pub struct WedgeForces {
     pub pocket_travel: f64,
     /// Whether each face slides (column, slope).
     pub sliding: [bool; 2],
+    /// False when the wedge is loose (its control spring at its free length: the bolster has
+    /// moved so far from the column that nothing holds the wedge) and transmits nothing.
+    pub seated: bool,
 }
 
 /// `a + b q`.
@@ -284,6 +287,7 @@ impl FrictionWedge {
                     control_spring: p,
                     pocket_travel: q,
                     sliding: [mc != 0.0, ms != 0.0],
+                    seated: true,
                 },
                 next,
             );
@@ -300,6 +304,7 @@ impl FrictionWedge {
                 control_spring: 0.0,
                 pocket_travel: f64::NAN,
                 sliding: [false, false],
+                seated: false,
             },
             *state,
         )
