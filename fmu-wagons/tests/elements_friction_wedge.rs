@@ -148,6 +148,7 @@ fn evaluate_has_no_side_effect_and_rear_mirrors_front() {
     let state = WedgeState {
         column_slip: 0.0003,
         slope_slip: -0.0001,
+        lateral_slip: 0.0,
     };
     let m = RelativeMotion::displaced(Vector3::new(0.002, 0.0, 0.004));
     let a = front.evaluate(&state, &m);
@@ -179,7 +180,8 @@ fn evaluate_has_no_side_effect_and_rear_mirrors_front() {
 
 #[test]
 fn equilibrium_holds_over_random_motion() {
-    // A random walk of the bolster (vertical +-60 mm, towards/away from the column +-8 mm) with
+    // A random walk of the bolster (vertical +-60 mm, towards/away from the column +-8 mm,
+    // lateral +-20 mm) with
     // the state committed at every step: the wedge must always find its seated equilibrium, and
     // it must be one: the along-slope balance to 1e-9 of the preload, both friction forces
     // within their cones, both normal forces compressive.
@@ -193,13 +195,14 @@ fn equilibrium_holds_over_random_motion() {
             .wrapping_add(1442695040888963407);
         (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
     };
-    let (mut w, mut g) = (0.0f64, 0.0f64);
+    let (mut w, mut g, mut y) = (0.0f64, 0.0f64, 0.0f64);
     let mut state = WedgeState::default();
     let mut slid = [0usize; 2];
     for _ in 0..20000 {
         w = (w + 0.002 * uniform()).clamp(-0.06, 0.06);
         g = (g + 0.0005 * uniform()).clamp(-0.008, 0.008);
-        let m = RelativeMotion::displaced(Vector3::new(g, 0.0, w));
+        y = (y + 0.001 * uniform()).clamp(-0.02, 0.02);
+        let m = RelativeMotion::displaced(Vector3::new(g, y, w));
         let (f, next) = wedge.evaluate_detailed(&state, &m);
         assert!(f.seated, "loose at w {w} g {g}");
         let residual =
@@ -211,6 +214,11 @@ fn equilibrium_holds_over_random_motion() {
         assert!(f.column_normal > 0.0 && f.slope_normal > 0.0);
         assert!(f.column_friction.abs() <= wedge.column_friction * f.column_normal * (1.0 + 1e-9));
         assert!(f.slope_friction.abs() <= wedge.slope_friction * f.slope_normal * (1.0 + 1e-9));
+        // the column's friction cone holds the vertical and lateral friction together
+        assert!(
+            f.column_friction.hypot(f.lateral_friction)
+                <= wedge.column_friction * f.column_normal * (1.0 + 1e-9)
+        );
         for (k, sliding) in f.sliding.iter().enumerate() {
             slid[k] += usize::from(*sliding);
         }
@@ -218,4 +226,51 @@ fn equilibrium_holds_over_random_motion() {
     }
     // the walk exercised both faces' sliding
     assert!(slid[0] > 1000 && slid[1] > 100, "{slid:?}");
+}
+
+#[test]
+fn lateral_friction_uses_what_the_vertical_leaves() {
+    let wedge = FrictionWedge::from_data(&data(), ColumnSide::Ahead);
+    let k = wedge.stick_stiffness;
+    // At rest vertically (F_c = 0) the whole cone is lateral: breakaway at mu_c N0 with
+    // N0 = P0 cot(theta) = 21.34 kN, i.e. 6.40 kN after 0.64 mm (1e-9 relative: exact slider).
+    let n0 = wedge.control_spring_preload / wedge.slope_angle.tan();
+    let cap = wedge.column_friction * n0;
+    let mut state = WedgeState::default();
+    let mut fy = 0.0;
+    for i in 0..=100 {
+        let y = 2.0 * cap / k * i as f64 / 100.0;
+        let (f, next) = wedge.evaluate_detailed(
+            &state,
+            &RelativeMotion::displaced(Vector3::new(0.0, y, 0.0)),
+        );
+        fy = f.lateral_friction;
+        assert_eq!(f.wrench.force.y, fy);
+        if y < cap / k * (1.0 - 1e-9) {
+            assert!((fy + k * y).abs() < 1e-9 * cap, "stick at {y}");
+        }
+        state = next;
+    }
+    assert!((fy + cap).abs() < 1e-9 * cap, "{fy} vs {cap}");
+    // While the wedge slides vertically the cone is used up: no lateral friction.
+    let loop_state = {
+        let mut st = WedgeState::default();
+        for i in 0..=500 {
+            let w = 0.01 * i as f64 / 500.0;
+            st = wedge
+                .evaluate(&st, &RelativeMotion::displaced(Vector3::new(0.0, 0.0, w)))
+                .1;
+        }
+        st
+    };
+    let (f, _) = wedge.evaluate_detailed(
+        &loop_state,
+        &RelativeMotion::displaced(Vector3::new(0.0, 0.002, 0.0101)),
+    );
+    assert!(f.sliding[0]);
+    assert!(
+        f.lateral_friction.abs() < 1e-6 * cap,
+        "{}",
+        f.lateral_friction
+    );
 }

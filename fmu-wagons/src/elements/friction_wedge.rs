@@ -46,8 +46,15 @@
 //! keeping the consistent one. The lumped normal compliance (softer than k) lets the wedge
 //! reseat along its slope at a stroke reversal, so that the slope face reaches its friction
 //! limit as in the closed forms above; with a rigid column the slope slider would keep whatever
-//! force it had and the slope friction would never act in vertical strokes. The wedge's column
-//! friction acts vertically only (its lateral share is neglected).
+//! force it had and the slope friction would never act in vertical strokes.
+//!
+//! Laterally the wedge moves with the bolster (the pocket's side walls guide it), so the column
+//! friction also resists the bolster's lateral motion relative to the side frame: a third slider
+//! on u_y with the same stick stiffness, capped by what the vertical friction leaves of the
+//! column's friction cone, sqrt((mu_c N)^2 - F_c^2) (vertical first: while the wedge slides
+//! vertically the cone is used up and the lateral friction vanishes, the limit of a slip velocity
+//! that is mostly vertical; the exact isotropic cone would couple the lateral motion into the
+//! wedge's equilibrium).
 
 use nalgebra::Vector3;
 
@@ -71,6 +78,9 @@ pub struct WedgeState {
     pub column_slip: f64,
     /// Position of the wedge along its slope at which the slope slider is unstressed, m.
     pub slope_slip: f64,
+    /// Lateral position of the wedge (with the bolster) relative to the column at which the
+    /// column's lateral slider is unstressed, m.
+    pub lateral_slip: f64,
 }
 
 /// One friction wedge with its control spring.
@@ -104,6 +114,8 @@ pub struct WedgeForces {
     pub column_normal: f64,
     /// Column friction on the wedge, vertical (up positive) = the vertical force on the bolster.
     pub column_friction: f64,
+    /// Column friction on the wedge, lateral (left positive) = the lateral force on the bolster.
+    pub lateral_friction: f64,
     /// Slope normal force S.
     pub slope_normal: f64,
     /// Slope friction on the wedge along t (deeper into the gap positive).
@@ -262,6 +274,10 @@ impl FrictionWedge {
                 continue;
             }
             let (fc, fs) = (fc.at(q), fs.at(q));
+            // lateral: what the vertical friction leaves of the column's cone
+            let lateral_cap = ((mu_c * n).powi(2) - fc * fc).max(0.0).sqrt();
+            let (fy, lateral_slip) =
+                super::slider(k, m.displacement.y, state.lateral_slip, lateral_cap);
             let next = WedgeState {
                 column_slip: if mc == 0.0 {
                     state.column_slip
@@ -273,15 +289,17 @@ impl FrictionWedge {
                 } else {
                     q + fs / k
                 },
+                lateral_slip,
             };
             return (
                 WedgeForces {
                     wrench: Wrench {
-                        force: Vector3::new(-self.column_sign * n, 0.0, fc),
+                        force: Vector3::new(-self.column_sign * n, fy, fc),
                         moment: Vector3::zeros(),
                     },
                     column_normal: n,
                     column_friction: fc,
+                    lateral_friction: fy,
                     slope_normal: sn,
                     slope_friction: fs,
                     control_spring: p,
@@ -299,6 +317,7 @@ impl FrictionWedge {
                 wrench: Wrench::default(),
                 column_normal: 0.0,
                 column_friction: 0.0,
+                lateral_friction: 0.0,
                 slope_normal: 0.0,
                 slope_friction: 0.0,
                 control_spring: 0.0,
