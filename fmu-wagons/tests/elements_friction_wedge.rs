@@ -274,3 +274,70 @@ fn lateral_friction_uses_what_the_vertical_leaves() {
         f.lateral_friction
     );
 }
+
+#[test]
+fn no_chatter_in_dynamics() {
+    // A quarter of the sprung mass (carbody / 4 + bolster / 2 = 30.1 t) on one spring nest
+    // (preloaded with its static load, so the nominal is the static position) and its two
+    // wedges, the side frame shaken vertically by 5 mm at 3 Hz (the inertial force
+    // m w^2 A = 53 kN far exceeds the 12 kN of wedge friction, so the wedges stick and slip
+    // every cycle). Semi-implicit Euler at 0.1 ms, the wedge states committed at every step as
+    // the group's integrator does. No chatter: in the last two cycles each wedge's vertical force
+    // changes sign exactly twice per cycle.
+    use fmu_wagons::elements::SpringNest;
+    let d = data();
+    let mass = d.carbody.mass / 4.0 + d.bolster.mass / 2.0;
+    let g = 9.81;
+    let nest = SpringNest::from_data(&d).with_preload(Vector3::new(0.0, 0.0, mass * g));
+    let wedges = [
+        FrictionWedge::from_data(&d, ColumnSide::Ahead),
+        FrictionWedge::from_data(&d, ColumnSide::Behind),
+    ];
+    let mut states = [WedgeState::default(); 2];
+    let (amplitude, freq) = (0.005, 3.0);
+    let omega = 2.0 * std::f64::consts::PI * freq;
+    let h = 1e-4;
+    let steps_per_cycle = (1.0 / freq / h).round() as usize;
+    let cycles = 6;
+    let (mut z, mut v) = (0.0f64, 0.0f64);
+    let mut forces = [Vec::new(), Vec::new()];
+    for i in 0..steps_per_cycle * cycles {
+        let t = i as f64 * h;
+        let (zb, vb) = (
+            amplitude * (omega * t).sin(),
+            amplitude * omega * (omega * t).cos(),
+        );
+        let m = RelativeMotion {
+            displacement: Vector3::new(0.0, 0.0, z - zb),
+            velocity: Vector3::new(0.0, 0.0, v - vb),
+            ..RelativeMotion::default()
+        };
+        let mut fz = nest.wrench(&m).force.z - mass * g;
+        for k in 0..2 {
+            let (w, next) = wedges[k].evaluate(&states[k], &m);
+            fz += w.force.z;
+            states[k] = next;
+            if i >= steps_per_cycle * (cycles - 2) {
+                forces[k].push(w.force.z);
+            }
+        }
+        v += h * fz / mass;
+        z += h * v;
+    }
+    for (k, f) in forces.iter().enumerate() {
+        let changes = f
+            .windows(2)
+            .filter(|p| (p[0] > 0.0) != (p[1] > 0.0))
+            .count();
+        assert_eq!(changes, 4, "wedge {k}: sign changes in two cycles");
+        // both sliding levels reached: the wedges really slide every cycle
+        let (lo, hi) = f
+            .iter()
+            .fold((0.0f64, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+        let ((_, f_up), (_, f_down)) = wedges[k].sliding_levels(wedges[k].control_spring_preload);
+        assert!(
+            lo < 0.95 * f_up && hi > 0.95 * f_down,
+            "wedge {k}: {lo} .. {hi}"
+        );
+    }
+}
