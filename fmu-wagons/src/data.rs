@@ -429,10 +429,13 @@ impl WagonData {
         positive("spring_nest.coil_shear_stiffness", n.coil_shear_stiffness)?;
 
         let f = &self.friction_wedge;
-        if f.wedges_per_side == 0 {
+        if f.wedges_per_side != 2 {
             return Err(err(
                 "friction_wedge.wedges_per_side",
-                "0 must be >= 1".into(),
+                format!(
+                    "{}: the model places one wedge ahead of and one behind each nest, so 2",
+                    f.wedges_per_side
+                ),
             ));
         }
         if !(f.slope_angle_deg.is_finite() && f.slope_angle_deg > 0.0 && f.slope_angle_deg < 90.0) {

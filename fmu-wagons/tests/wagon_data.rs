@@ -217,6 +217,11 @@ fn unphysical_values_are_refused_by_key() {
         ),
         ("gap = 0.0254", "gap = -0.001", "side_bearing.gap"),
         (
+            "wedges_per_side",
+            "wedges_per_side = 3",
+            "friction_wedge.wedges_per_side",
+        ),
+        (
             "inertia = [91.6",
             "inertia = [91.6, 340.3, 1000.0]",
             "side_frame.inertia",
