@@ -149,6 +149,7 @@ fn evaluate_has_no_side_effect_and_rear_mirrors_front() {
         column_slip: 0.0003,
         slope_slip: -0.0001,
         lateral_slip: 0.0,
+        mode_hint: 0,
     };
     let m = RelativeMotion::displaced(Vector3::new(0.002, 0.0, 0.004));
     let a = front.evaluate(&state, &m);
@@ -339,5 +340,41 @@ fn no_chatter_in_dynamics() {
             lo < 0.95 * f_up && hi > 0.95 * f_down,
             "wedge {k}: {lo} .. {hi}"
         );
+    }
+}
+
+#[test]
+fn mode_hint_changes_nothing_but_speed() {
+    // The hint only orders the stick/slip combinations tried; the equilibrium is unique, so every
+    // hint (also an out-of-range one) gives the same forces and slips (1e-9 relative: the
+    // tolerance of the consistency check at a stick/slip boundary).
+    let wedge = FrictionWedge::from_data(&data(), ColumnSide::Ahead);
+    let mut state = WedgeState::default();
+    for i in 0..400 {
+        let t = i as f64 / 100.0;
+        let m = RelativeMotion::displaced(Vector3::new(
+            0.003 * (1.3 * t).sin(),
+            0.004 * (2.1 * t).sin(),
+            0.02 * (6.0 * t).sin(),
+        ));
+        let (reference, next) = wedge.evaluate_detailed(&state, &m);
+        for hint in (0..9).chain([200]) {
+            let (f, n) = wedge.evaluate_detailed(
+                &WedgeState {
+                    mode_hint: hint,
+                    ..state
+                },
+                &m,
+            );
+            let scale = wedge.control_spring_preload;
+            assert!(
+                (f.wrench.force - reference.wrench.force).norm() < 1e-9 * scale,
+                "{i} {hint}"
+            );
+            assert!((n.column_slip - next.column_slip).abs() < 1e-12);
+            assert!((n.slope_slip - next.slope_slip).abs() < 1e-12);
+            assert!((n.lateral_slip - next.lateral_slip).abs() < 1e-12);
+        }
+        state = next;
     }
 }

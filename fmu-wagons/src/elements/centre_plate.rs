@@ -115,7 +115,7 @@ impl CentrePlate {
         // delta(phi) = a + b cos(phi - phi0), b cos phi0 = R theta_y, b sin phi0 = -R theta_x
         let a = -u.z;
         let (bc, bs) = (r * th.y, -r * th.x);
-        let b = bc.hypot(bs);
+        let b = (bc * bc + bs * bs).sqrt(); // (no hypot: mm and mrad cannot overflow)
         let (i0, ic, alpha) = if a >= b {
             (2.0 * PI * a, PI * b, PI)
         } else if a <= -b {
@@ -142,7 +142,7 @@ impl CentrePlate {
         let my = -per_radian * r * cos0 * ic;
 
         // rim: a radial stop beyond the play
-        let rho = u.x.hypot(u.y);
+        let rho = (u.x * u.x + u.y * u.y).sqrt();
         let over = rho - self.rim_clearance;
         let (fx, fy) = if over > 0.0 {
             let k = -self.rim_stiffness * over / rho;
@@ -155,7 +155,7 @@ impl CentrePlate {
         let kh = self.horizontal_stick_stiffness;
         let [sx, sy] = state.horizontal_slip;
         let (tx, ty) = (-kh * (u.x - sx), -kh * (u.y - sy));
-        let trial = tx.hypot(ty);
+        let trial = (tx * tx + ty * ty).sqrt();
         let cap = self.yaw_friction * normal;
         let (hx, hy, horizontal_slip) = if trial <= cap {
             (tx, ty, state.horizontal_slip)

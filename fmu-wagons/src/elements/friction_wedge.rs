@@ -81,6 +81,10 @@ pub struct WedgeState {
     /// Lateral position of the wedge (with the bolster) relative to the column at which the
     /// column's lateral slider is unstressed, m.
     pub lateral_slip: f64,
+    /// The stick/slip combination of the two faces found at the last evaluation, tried first
+    /// at the next one. A speed hint only: the equilibrium is unique, so any value (0 for a new
+    /// wedge) gives the same result.
+    pub mode_hint: u8,
 }
 
 /// One friction wedge with its control spring.
@@ -102,6 +106,8 @@ pub struct FrictionWedge {
     pub stick_stiffness: f64,
     /// Lumped normal stiffness of the column face, N/m.
     pub column_normal_stiffness: f64,
+    /// sin and cos of the slope angle (cached: the step loop evaluates 32 wedges).
+    sin_cos: (f64, f64),
 }
 
 /// Everything the wedge transmits, for tests and outputs (forces in N, on the wedge unless
@@ -130,6 +136,9 @@ pub struct WedgeForces {
     /// moved so far from the column that nothing holds the wedge) and transmits nothing.
     pub seated: bool,
 }
+
+/// Stick/slip combinations of the wedge's two faces.
+const MODE_COUNT: usize = 9;
 
 /// `a + b q`.
 #[derive(Clone, Copy)]
@@ -164,6 +173,7 @@ impl FrictionWedge {
             slope_friction: f.slope_friction,
             stick_stiffness: f.stick_stiffness,
             column_normal_stiffness: f.column_normal_stiffness,
+            sin_cos: f.slope_angle_deg.to_radians().sin_cos(),
         }
     }
 
@@ -208,7 +218,7 @@ impl FrictionWedge {
         state: &WedgeState,
         m: &RelativeMotion,
     ) -> (WedgeForces, WedgeState) {
-        let (s, c) = self.slope_angle.sin_cos();
+        let (s, c) = self.sin_cos;
         let (k, kn, kcs) = (
             self.stick_stiffness,
             self.column_normal_stiffness,
@@ -226,7 +236,7 @@ impl FrictionWedge {
         let tol = 1e-9 * p0;
 
         // (column mode, slope mode): 0 stick, +-1 sliding with the friction force along +-.
-        const MODES: [(f64, f64); 9] = [
+        const MODES: [(f64, f64); MODE_COUNT] = [
             (0.0, 0.0),
             (1.0, 0.0),
             (-1.0, 0.0),
@@ -237,7 +247,14 @@ impl FrictionWedge {
             (-1.0, 1.0),
             (-1.0, -1.0),
         ];
-        for (mc, ms) in MODES {
+        // the last combination first, then all in order
+        let hint = usize::from(state.mode_hint).min(MODE_COUNT - 1);
+        for attempt in 0..=MODE_COUNT {
+            let index = if attempt == 0 { hint } else { attempt - 1 };
+            if attempt > 0 && index == hint {
+                continue;
+            }
+            let (mc, ms) = MODES[index];
             let fc = if mc == 0.0 {
                 column_trial
             } else {
@@ -275,7 +292,7 @@ impl FrictionWedge {
             }
             let (fc, fs) = (fc.at(q), fs.at(q));
             // lateral: what the vertical friction leaves of the column's cone
-            let lateral_cap = ((mu_c * n).powi(2) - fc * fc).max(0.0).sqrt();
+            let lateral_cap = ((mu_c * n) * (mu_c * n) - fc * fc).max(0.0).sqrt();
             let (fy, lateral_slip) =
                 super::slider(k, m.displacement.y, state.lateral_slip, lateral_cap);
             let next = WedgeState {
@@ -290,6 +307,7 @@ impl FrictionWedge {
                     q + fs / k
                 },
                 lateral_slip,
+                mode_hint: index as u8,
             };
             return (
                 WedgeForces {
