@@ -188,3 +188,16 @@ fn yaw_breaks_away_at_mu_n_two_thirds_r() {
     // it broke away exactly at psi = breakaway / k: stick up to there (100 of 300 steps)
     assert!(close(torque[100], -breakaway) && torque[99] > -breakaway);
 }
+
+#[test]
+fn unstressed_state_has_no_friction() {
+    let p = plate();
+    let m = motion(
+        Vector3::new(0.001, -0.002, -0.0007),
+        Vector3::new(0.0, 0.0, 0.003),
+    );
+    let (f, _) = p.evaluate_detailed(&p.unstressed_state(&m), &m);
+    assert_eq!(f.horizontal_friction, [0.0, 0.0]);
+    assert_eq!(f.wrench.moment.z, 0.0);
+    assert!(f.normal_force > 0.0);
+}

@@ -378,3 +378,34 @@ fn mode_hint_changes_nothing_but_speed() {
         state = next;
     }
 }
+
+#[test]
+fn unstressed_state_is_the_frictionless_equilibrium() {
+    // After a frictionless static solve the sliders start unstressed: at that state and motion
+    // the wedge's three friction forces vanish and its force equals that of the same wedge with
+    // both coefficients zero (1e-9 relative: the same equations).
+    let d = data();
+    let mut free = d.clone();
+    free.friction_wedge.column_friction = 0.0;
+    free.friction_wedge.slope_friction = 0.0;
+    for side in [ColumnSide::Ahead, ColumnSide::Behind] {
+        let wedge = FrictionWedge::from_data(&d, side);
+        let frictionless = FrictionWedge::from_data(&free, side);
+        let m = RelativeMotion::displaced(Vector3::new(0.0015, -0.004, -0.07));
+        let st = wedge.unstressed_state(&m);
+        let (f, next) = wedge.evaluate_detailed(&st, &m);
+        let scale = wedge.control_spring_preload;
+        assert!(f.column_friction.abs() < 1e-9 * scale, "{f:?}");
+        assert!(f.slope_friction.abs() < 1e-9 * scale && f.lateral_friction.abs() < 1e-9 * scale);
+        let (g, _) = frictionless.evaluate_detailed(&WedgeState::default(), &m);
+        assert!(
+            (f.wrench.force - g.wrench.force).norm() < 1e-9 * scale,
+            "{f:?} vs {g:?}"
+        );
+        // and it is a stuck state: evaluating again changes no slip
+        assert_eq!(
+            (next.column_slip, next.slope_slip),
+            (st.column_slip, st.slope_slip)
+        );
+    }
+}

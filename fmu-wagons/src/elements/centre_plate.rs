@@ -94,6 +94,15 @@ impl CentrePlate {
         Vector3::new(0.0, 0.0, d.geometry.centre_plate_height)
     }
 
+    /// The slider state in which the plate, at motion `m`, has no friction force or torque: every
+    /// slip coordinate at the current displacement (for the initial state after a static solve).
+    pub fn unstressed_state(&self, m: &RelativeMotion) -> CentrePlateState {
+        CentrePlateState {
+            yaw_slip: m.rotation.z,
+            horizontal_slip: [m.displacement.x, m.displacement.y],
+        }
+    }
+
     /// The wrench on the carbody (B) in the bolster's axes and the next slider state.
     pub fn evaluate(
         &self,

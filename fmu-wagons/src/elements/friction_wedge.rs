@@ -206,6 +206,24 @@ impl FrictionWedge {
         )
     }
 
+    /// The slider state in which the wedge, at motion `m`, has all three friction forces zero:
+    /// the wedge seated where its spring and column alone balance it,
+    /// q = -k_n g sin(theta) / (k_cs cos^2(theta) + k_n sin^2(theta)), and every slip coordinate at
+    /// the current displacement. For the initial state after a frictionless static solve: the
+    /// sliders then start unstressed at the equilibrium.
+    pub fn unstressed_state(&self, m: &RelativeMotion) -> WedgeState {
+        let (s, c) = self.sin_cos;
+        let kn = self.column_normal_stiffness;
+        let g = self.column_sign * m.displacement.x;
+        let q = -kn * g * s / (self.control_spring_stiffness * c * c + kn * s * s);
+        WedgeState {
+            column_slip: m.displacement.z + c * q,
+            slope_slip: q,
+            lateral_slip: m.displacement.y,
+            mode_hint: 0,
+        }
+    }
+
     /// The wrench on the bolster (B) in the side frame's axes and the next slider state.
     pub fn evaluate(&self, state: &WedgeState, m: &RelativeMotion) -> (Wrench, WedgeState) {
         let (f, s) = self.evaluate_detailed(state, m);
