@@ -440,6 +440,22 @@ impl Route {
     pub fn end(&self) -> f64 {
         self.end
     }
+    /// The chainages inside the route where a horizontal or vertical piece begins, ascending:
+    /// where the curvature rate, the cant rate or the grade rate may jump, so the track frame's
+    /// angular velocity per unit length (`FrameKinematics::omega`) may jump too. A body
+    /// described relative to the frame must carry its absolute velocity across such a point.
+    pub fn kinks(&self) -> Vec<f64> {
+        let mut k: Vec<f64> = self
+            .h_from
+            .iter()
+            .chain(self.v_from.iter())
+            .copied()
+            .filter(|&s| s > self.start && s < self.end)
+            .collect();
+        k.sort_by(f64::total_cmp);
+        k.dedup();
+        k
+    }
     /// Whether s lies on the route.
     pub fn contains(&self, s: f64) -> bool {
         s >= self.start && s <= self.end
@@ -602,6 +618,23 @@ impl Route {
             cant_angle: q.asin(),
             grade: g,
         }
+    }
+
+    /// The centreline point r0(s) (plan x, plan y, elevation z; m) and its unit tangent
+    /// dr0/ds = R e_x (heading, then pitch) with a lookup hint: the first column of
+    /// [`Route::kinematics_hinted`] without the rates, for chord geometry in step loops.
+    #[inline]
+    pub fn point_and_tangent_hinted(&self, s: f64, hint: &mut RouteHint) -> ([f64; 3], [f64; 3]) {
+        let m = &self.stretches[locate(&self.m_from, s, &mut hint.stretch)];
+        let (p, q) = (&self.h[m.h], &self.v[m.v]);
+        let ([x, y], c, sn) = plan(m, p, q, &self.nodes, s);
+        let w = s - q.from;
+        let g = q.grade(w);
+        let cp = (1.0 - g * g).sqrt();
+        (
+            [x, y, q.z0 + q.g0 * w + 0.5 * q.dg * w * w],
+            [c * cp, sn * cp, g],
+        )
     }
 
     /// Integral of |curvature| from the route start to s, rad.

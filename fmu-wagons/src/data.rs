@@ -216,7 +216,7 @@ pub struct CentrePlateData {
     pub yaw_friction: f64,
     /// Stick stiffness of the yaw friction slider, N m/rad.
     pub yaw_stick_stiffness: f64,
-    /// Stick stiffness of the horizontal friction slider, N/m.
+    /// Stick stiffness of the plate's horizontal sliding friction (same coefficient), N/m.
     pub horizontal_stick_stiffness: f64,
 }
 

@@ -71,9 +71,13 @@ fn centred_wheelset_pressed_down_carries_the_hertz_load() {
         let wheel = &f.wheels[w];
         let p = c.wheel(side).primary();
         let (sd, cd) = p.contact_angle.sin_cos();
+        // the local lateral curvature (0.38 1/m) is below half the width curvature here
+        // (0.99 / 2): the ellipse takes the floor, B = B_w / 2
+        let b_local = 0.5 * (p.wheel_lateral_curvature + p.rail_lateral_curvature);
+        assert!(b_local < 0.5 * p.width_curvature, "{p:?}");
         let curv = RelativeCurvatures::new(
             0.5 * (p.wheel_rolling_curvature + p.rail_rolling_curvature),
-            0.5 * (p.wheel_lateral_curvature + p.rail_lateral_curvature),
+            0.5 * p.width_curvature,
         )
         .unwrap();
         let hertz = HertzShape::solve(curv, es).unwrap().at_penetration(dz * cd);
@@ -324,4 +328,130 @@ fn settings_require_every_key_and_refuse_unknown_ones() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("none.prw"), "{e}");
+}
+
+/// Height at which the wheelset carries the total vertical load `load` (N) at shift `y`, roll
+/// at the rigid pose's (secant iterations on Q(z), monotone); returns the forces.
+fn pressed_to_load(m: &WheelsetContactModel, y: f64, load: f64) -> WheelsetForces {
+    let c = m.table().lookup(y, 0.0).unwrap();
+    let q = |z: f64| {
+        let pose = WheelsetPose {
+            y,
+            z,
+            roll: c.roll,
+            yaw: 0.0,
+        };
+        let f = m.evaluate(&pose, &rolling(20.0), 0.0, f64::NAN).unwrap();
+        (f.force[2] - load, f)
+    };
+    let (mut z0, mut z1) = (c.z - 100e-6, c.z - 150e-6);
+    let (mut r0, _) = q(z0);
+    let (mut r1, mut f1) = q(z1);
+    for _ in 0..50 {
+        if r1.abs() < 1e-9 * load {
+            break;
+        }
+        let z2 = z1 - r1 * (z1 - z0) / (r1 - r0);
+        (z0, r0) = (z1, r1);
+        z1 = z2;
+        (r1, f1) = q(z1);
+    }
+    assert!(r1.abs() < 1e-6 * load, "y {y}: load residual {r1}");
+    f1
+}
+
+#[test]
+fn normal_forces_are_continuous_through_the_two_point_contact_under_constant_load() {
+    // The fixture's table (0.1 mm nodes, secondary points kept up to a 0.5 mm gap), yaw row only
+    let mut s = settings();
+    s.table.y_max = 0.008;
+    s.table.yaw_nodes = 1;
+    let m = WheelsetContactModel::new(&s, &common::crate_dir()).unwrap();
+    // a 32.5 t axle: 318.8 kN on the two wheels
+    let load = 32.5e3 * 9.81;
+    let mut prev: Option<WheelsetForces> = None;
+    let (mut worst, mut worst_y) = (0.0_f64, 0.0);
+    let mut two_point = 0;
+    for k in 0..=200 {
+        let y = 0.004 + 1e-5 * k as f64;
+        let f = pressed_to_load(&m, y, load);
+        if f.wheels[0].loaded_points == 2 {
+            two_point += 1;
+        }
+        if let Some(p) = prev {
+            for w in 0..2 {
+                let dq = (f.wheels[w].vertical - p.wheels[w].vertical).abs();
+                if dq > worst {
+                    (worst, worst_y) = (dq, y);
+                }
+            }
+        }
+        prev = Some(f);
+    }
+    eprintln!(
+        "largest change of a wheel's Q between 0.01 mm steps: {worst:.1} N at y = {worst_y}; \
+         {two_point} of 201 poses in two-point contact"
+    );
+    // the left wheel goes through two-point contact (tread and flange root) in this range
+    assert!(two_point > 10, "{two_point}");
+    // Continuity, two ways. (1) The loads are interpolated linearly between the 0.1 mm nodes of
+    // the table, so one 0.01 mm step moves at most a tenth of what a point carries at a node
+    // (<= the 159 kN wheel load): a point dropped, or taken from the nearest node, would move
+    // its whole load (~100 kN here) in one step.
+    let wheel_load = 0.5 * load;
+    assert!(
+        worst < 0.1 * wheel_load,
+        "jump of {worst} N at y = {worst_y}"
+    );
+    // (2) Where the change is largest (a second minimum being born or merging), half the step
+    // gives half the change (a jump would not shrink): within 10 % of proportional.
+    let q = |y: f64| pressed_to_load(&m, y, load).wheels.map(|w| w.vertical);
+    let (a, b, c) = (q(worst_y - 1e-5), q(worst_y - 5e-6), q(worst_y));
+    let full = (c[0] - a[0]).abs().max((c[1] - a[1]).abs());
+    let half = (b[0] - a[0]).abs().max((b[1] - a[1]).abs());
+    assert!(
+        (half / full - 0.5).abs() < 0.1,
+        "at y = {worst_y}: change {full} N over 0.01 mm, {half} N over 0.005 mm"
+    );
+}
+
+#[test]
+fn every_pose_inside_the_flange_climb_limit_evaluates() {
+    // No error inside a step for a physically reachable pose: a grid of shifts up to the
+    // flange-climb limit and yaws over the table's range, pressed 150 um below the rigid pose,
+    // with the lateral curvature of every loaded point positive (local or from the width).
+    let (m, _) = model();
+    let mut loaded = 0;
+    for i in 0..=46 {
+        let y = -0.023 + i as f64 * 1e-3;
+        for yaw in [-0.04, -0.025, 0.0, 0.013, 0.04] {
+            let c = match m.table().lookup(y, yaw) {
+                Ok(c) => c,
+                Err(e) => {
+                    // only the flange climb beyond ~20 mm may refuse
+                    assert!(y.abs() > 0.019, "y {y} yaw {yaw}: {e}");
+                    continue;
+                }
+            };
+            let pose = WheelsetPose {
+                y,
+                z: c.z - 150e-6,
+                roll: c.roll,
+                yaw,
+            };
+            let f = m
+                .evaluate(&pose, &rolling(20.0), 0.0, f64::NAN)
+                .unwrap_or_else(|e| panic!("y {y} yaw {yaw}: {e}"));
+            for (side, w) in [(Side::Left, 0), (Side::Right, 1)] {
+                for (k, p) in c.wheel(side).points().iter().enumerate() {
+                    if f.wheels[w].points[k].normal_force > 0.0 {
+                        loaded += 1;
+                        let b = fmu_wagons::contact::wheelset::lateral_relative_curvature(p);
+                        assert!(b > 0.0 && b.is_finite(), "y {y} yaw {yaw}: {p:?}");
+                    }
+                }
+            }
+        }
+    }
+    assert!(loaded > 300, "{loaded}");
 }

@@ -126,8 +126,9 @@ fn horizontal_friction_holds_then_slides_at_mu_n() {
     let n = 876e6 * 0.001;
     let cap = 0.2 * n;
     let k = p.horizontal_stick_stiffness;
-    let travel = cap / k; // 1.75 mm of stick before sliding
-                          // push laterally to 1.5 x the stick travel, still inside the 3 mm rim clearance
+    // 1.75 mm of stick before sliding; push laterally to 1.5 x that, still inside the 3 mm rim
+    // clearance
+    let travel = cap / k;
     assert!(1.5 * travel < 0.003);
     let mut state = CentrePlateState::default();
     let mut last = 0.0;
@@ -151,6 +152,33 @@ fn horizontal_friction_holds_then_slides_at_mu_n() {
         &motion(Vector3::new(0.0, y, -0.001), Vector3::zeros()),
     );
     assert!(f.wrench.force.y.abs() < 1e-6 * cap, "{}", f.wrench.force.y);
+}
+
+/// Horizontal sliding in the bowl: stick with the slider's stiffness, then sliding at mu N in
+/// the direction opposing the motion, within the rim clearance (the same friction coefficient
+/// as the yaw friction: one surface).
+#[test]
+fn plate_slides_in_the_bowl_at_mu_n() {
+    let p = plate();
+    let n = 118550.0 / 2.0 * 9.81;
+    let uz = -n / 876e6;
+    let st = CentrePlateState::default();
+    // 0.1 mm: stick, F = -k u.
+    let (w, s1) = p.evaluate(&st, &motion(Vector3::new(1e-4, 0.0, uz), Vector3::zeros()));
+    assert!((w.force.x + p.horizontal_stick_stiffness * 1e-4).abs() < 1e-6);
+    assert_eq!(s1.horizontal_slip, [0.0, 0.0]);
+    // 2 mm diagonally: slipping, |F| = mu N opposite to the displacement (1e-9 relative).
+    let d = 0.002 / 2f64.sqrt();
+    let (w, s2) = p.evaluate(&st, &motion(Vector3::new(d, -d, uz), Vector3::zeros()));
+    let cap = p.yaw_friction * n;
+    let f = w.force.x.hypot(w.force.y);
+    assert!((f / cap - 1.0).abs() < 1e-9, "{f} vs {cap}");
+    assert!(w.force.x < 0.0 && w.force.y > 0.0);
+    // The slip coordinate moved so that the slider holds exactly the cap there.
+    let back = p
+        .evaluate(&s2, &motion(Vector3::new(d, -d, uz), Vector3::zeros()))
+        .0;
+    assert!((back.force.x.hypot(back.force.y) / cap - 1.0).abs() < 1e-9);
 }
 
 #[test]

@@ -41,7 +41,16 @@ fn shipped_file_parses() {
     let d = WagonData::load(&WagonData::shipped_path()).unwrap();
     assert_eq!(d.spring_nest.coils, 7);
     assert_eq!(d.friction_wedge.wedges_per_side, 2);
-    assert!(d.contact.is_empty() && d.solver.is_empty());
+    // the sections typed elsewhere reach the model verbatim
+    let raw: toml::Table = toml::from_str(&shipped_text()).unwrap();
+    assert_eq!(
+        Some(&toml::Value::Table(d.contact.clone())),
+        raw.get("contact")
+    );
+    assert_eq!(
+        Some(&toml::Value::Table(d.solver.clone())),
+        raw.get("solver")
+    );
 }
 
 #[test]

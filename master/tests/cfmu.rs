@@ -20,7 +20,7 @@ fn info_lists_capabilities_and_variables() {
         k.contains("parameter") && k.contains("fixed") && k.contains("1/s") && k.contains("Real"),
         "{k}"
     );
-    assert!(out.contains("variables (16)"));
+    assert!(out.contains("variables (22)"));
 }
 
 #[test]
@@ -477,4 +477,312 @@ fn initialization_loop_without_agreement_warns_and_runs() {
         "near the fixed point, not on it: {}",
         z[0]
     );
+}
+
+// --- the FMI paths third-party FMUs take (issue 11) -------------------------------------------
+
+#[test]
+fn an_fmu_that_ends_the_simulation_ends_the_run_at_its_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = build_cstepper(dir.path(), Variant::Good);
+    let csv = dir.path().join("out.csv");
+    let summary = dir.path().join("summary.json");
+    let (ok, _, err) = railcosim(&[
+        "simulate",
+        p(&fmu),
+        "--stop",
+        "1",
+        "--step",
+        "0.1",
+        "--start",
+        "end_at=0.35",
+        "--out",
+        p(&csv),
+        "--summary",
+        p(&summary),
+    ]);
+    assert!(ok, "a model's end is not a failure: {err}");
+    assert!(
+        err.contains("ended the simulation at t = 0.35 s") && err.contains("after 3 full step(s)"),
+        "{err}"
+    );
+    assert!(
+        err.contains("end_at = 0.35 reached"),
+        "the FMU's reason is shown: {err}"
+    );
+    let (_, rows) = read_csv(&csv);
+    let times: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+    assert_eq!(
+        times.len(),
+        5,
+        "0, 0.1, 0.2, 0.3 and the end row: {times:?}"
+    );
+    assert_eq!(times[4], 0.35);
+    // x' = -x from x = 1, advanced exactly to end_at: only round-off differs.
+    assert!(
+        (rows[4][1] - (-0.35f64).exp()).abs() < 1e-13,
+        "{}",
+        rows[4][1]
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    assert_eq!(s["steps"], 3);
+    assert!(
+        (s["simulated_s"].as_f64().unwrap() - 0.35).abs() < 1e-12,
+        "{s}"
+    );
+}
+
+#[test]
+fn a_discard_without_terminated_is_an_error_naming_the_fmu_and_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = build_cstepper(dir.path(), Variant::Good);
+    let (ok, _, err) = railcosim(&[
+        "simulate",
+        p(&fmu),
+        "--stop",
+        "1",
+        "--step",
+        "0.1",
+        "--start",
+        "discard_at=0.25",
+        "--out",
+        p(&dir.path().join("out.csv")),
+    ]);
+    assert!(!ok);
+    assert!(
+        err.contains("(CStepper.fmu): fmi2DoStep returned fmi2Discard at t = 0.2 s")
+            && err.contains("the step to t = 0.3")
+            && err.contains("did not end the simulation"),
+        "{err}"
+    );
+}
+
+/// FMI 2.0 forbids fmi2Terminate in Initialization Mode: when B fails to enter it, A (already
+/// in Initialization Mode) is freed without fmi2Terminate, and only B's error is reported.
+#[test]
+fn terminate_is_never_called_in_initialization_mode() {
+    let dir = tempfile::tempdir().unwrap();
+    build_cstepper(dir.path(), Variant::Good);
+    let ssd = dir.path().join("chain.ssd");
+    std::fs::write(&ssd, chain_ssd("CStepper.fmu", 1.0, 3.0)).unwrap();
+    let (ok, _, err) = railcosim(&[
+        "run",
+        p(&ssd),
+        "--stop",
+        "0.2",
+        "--step",
+        "0.1",
+        "--start",
+        "B.fail_at=0",
+        "--out",
+        p(&dir.path().join("out")),
+    ]);
+    assert!(!ok);
+    assert!(
+        err.contains("failing in fmi2EnterInitializationMode")
+            && err.contains("fmi2EnterInitializationMode returned fmi2Error"),
+        "{err}"
+    );
+    assert!(
+        !err.contains("fmi2Terminate"),
+        "no fmi2Terminate in Initialization Mode: {err}"
+    );
+}
+
+/// The master's own logger callback: NULL instance name, category and message, fmi2Pending, an
+/// out-of-range status, non-UTF-8 bytes and printf arguments, all shown, none aborting.
+#[test]
+fn odd_logger_calls_are_shown_and_do_not_abort() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = build_cstepper(dir.path(), Variant::Good);
+    let (ok, _, err) = railcosim(&[
+        "simulate",
+        p(&fmu),
+        "--stop",
+        "0.1",
+        "--step",
+        "0.1",
+        "--start",
+        "odd_logs=1",
+        "--out",
+        p(&dir.path().join("out.csv")),
+    ]);
+    assert!(ok, "{err}");
+    for want in [
+        "[(null)] info: odd 1: NULL instance name\n",
+        "] info: odd 2: NULL category (category (null))\n",
+        "] info: (null)\n",
+        "] info: odd 4: status fmi2Pending (fmi2Pending)\n",
+        "] warning: odd 5: status 42 (invalid status 42)\n",
+        "] warning: odd 6: caf\u{FFFD} \u{FFFD} (Latin-1 bytes)\n",
+        "] info: odd 7: 42 args 3.142\n",
+    ] {
+        assert!(err.contains(want), "missing {want:?} in\n{err}");
+    }
+}
+
+#[test]
+fn an_input_column_must_be_an_input_or_a_tunable_parameter() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = build_cstepper(dir.path(), Variant::Good);
+    let input = dir.path().join("in.csv");
+    // rate is a tunable calculated parameter: FMI 2.0 does not let an importer set it.
+    std::fs::write(&input, "time,u,rate\n0,0,1\n1,1,2\n").unwrap();
+    let csv = dir.path().join("out.csv");
+    let (ok, _, err) = railcosim(&[
+        "simulate",
+        p(&fmu),
+        "--stop",
+        "1",
+        "--step",
+        "0.1",
+        "--input",
+        p(&input),
+        "--out",
+        p(&csv),
+    ]);
+    assert!(!ok);
+    assert!(
+        err.contains("column \"rate\"")
+            && err.contains("causality calculatedParameter and variability tunable")
+            && err.contains("inputs and tunable parameters only"),
+        "{err}"
+    );
+    assert!(
+        !err.contains("fmi2SetReal"),
+        "refused up front, not at the first step: {err}"
+    );
+}
+
+/// The chain A.x -> B.u with units on the two connectors, `ssd:Units` and optionally
+/// suppressUnitConversion.
+fn unit_chain(from: &str, to: &str, units: &str, suppress: bool) -> String {
+    let ssd = chain_ssd("CStepper.fmu", 1.0, 3.0)
+        .replacen(
+            r#"<ssd:Connector name="x" kind="output"><ssc:Real/>"#,
+            &format!(r#"<ssd:Connector name="x" kind="output"><ssc:Real unit="{from}"/>"#),
+            1,
+        )
+        .replacen(
+            "<ssd:Connector name=\"u\" kind=\"input\"><ssc:Real/>",
+            "@@U@@",
+            1,
+        )
+        .replacen(
+            "<ssd:Connector name=\"u\" kind=\"input\"><ssc:Real/>",
+            &format!(r#"<ssd:Connector name="u" kind="input"><ssc:Real unit="{to}"/>"#),
+            1,
+        )
+        .replacen(
+            "@@U@@",
+            "<ssd:Connector name=\"u\" kind=\"input\"><ssc:Real/>",
+            1,
+        )
+        .replace(
+            "</ssd:Enumerations>",
+            &format!("</ssd:Enumerations>\n  <ssd:Units>{units}</ssd:Units>"),
+        );
+    if suppress {
+        ssd.replace(
+            r#"endConnector="u"/>"#,
+            r#"endConnector="u" suppressUnitConversion="true"/>"#,
+        )
+    } else {
+        ssd
+    }
+}
+
+const SPEED_UNITS: &str = r#"<ssc:Unit name="km/h"><ssc:BaseUnit m="1" s="-1" factor="0.2777777777777778"/></ssc:Unit><ssc:Unit name="m/s"><ssc:BaseUnit m="1" s="-1"/></ssc:Unit><ssc:Unit name="N"><ssc:BaseUnit kg="1" m="1" s="-2"/></ssc:Unit>"#;
+
+fn column(h: &[String], rows: &[Vec<f64>], name: &str) -> Vec<f64> {
+    let i = h.iter().position(|c| c == name).unwrap();
+    rows.iter().map(|r| r[i]).collect()
+}
+
+#[test]
+fn a_km_per_h_to_m_per_s_connection_converts() {
+    let dir = tempfile::tempdir().unwrap();
+    build_cstepper(dir.path(), Variant::Good);
+    let ssd = dir.path().join("units.ssd");
+    // A's x is declared in km/h, B's u in m/s: B receives x / 3.6.
+    std::fs::write(&ssd, unit_chain("km/h", "m/s", SPEED_UNITS, false)).unwrap();
+    let (h, rows, _) = chain_run(dir.path(), &ssd, "gauss-seidel", "conv");
+    let (x, u) = (column(&h, &rows, "A.x"), column(&h, &rows, "B.u"));
+    for (x, u) in x.iter().zip(&u) {
+        // One multiplication by the factor 0.2777...8 (1/3.6 rounded): within 2 ulp of x / 3.6.
+        assert!(
+            (u - x / 3.6).abs() <= 4e-16 * x.abs(),
+            "u = {u}, x / 3.6 = {}",
+            x / 3.6
+        );
+    }
+    assert!(x.iter().any(|&v| v != 0.0), "x is not trivially zero");
+
+    // suppressUnitConversion: the value passes as is.
+    std::fs::write(&ssd, unit_chain("km/h", "m/s", SPEED_UNITS, true)).unwrap();
+    let (h, rows, _) = chain_run(dir.path(), &ssd, "gauss-seidel", "suppressed");
+    assert_eq!(column(&h, &rows, "A.x"), column(&h, &rows, "B.u"));
+}
+
+#[test]
+fn incompatible_units_are_refused_and_undefined_ones_warned() {
+    let dir = tempfile::tempdir().unwrap();
+    build_cstepper(dir.path(), Variant::Good);
+    let ssd = dir.path().join("units.ssd");
+    std::fs::write(&ssd, unit_chain("N", "m/s", SPEED_UNITS, false)).unwrap();
+    let out = dir.path().join("out");
+    let args = |ssd: &std::path::Path| {
+        railcosim(&[
+            "run",
+            p(ssd),
+            "--stop",
+            "0.2",
+            "--step",
+            "0.1",
+            "--out",
+            p(&out),
+        ])
+    };
+    let (ok, _, err) = args(&ssd);
+    assert!(!ok);
+    assert!(
+        err.contains("connection A.x -> B.u")
+            && err.contains("\"N\" and \"m/s\" are of different dimensions"),
+        "{err}"
+    );
+    // A unit the .ssd does not define: a warning naming it, no conversion.
+    std::fs::write(&ssd, unit_chain("mph", "m/s", SPEED_UNITS, false)).unwrap();
+    let (ok, _, err) = args(&ssd);
+    assert!(ok, "{err}");
+    assert!(
+        err.contains("unit \"mph\" is not defined in ssd:Units"),
+        "{err}"
+    );
+    let (h, rows) = read_csv(&out.join("results.csv"));
+    assert_eq!(column(&h, &rows, "A.x"), column(&h, &rows, "B.u"));
+}
+
+/// fmi2SetupExperiment gets DefaultExperiment.tolerance (as fmpy passes it) and the stop time.
+#[test]
+fn setup_experiment_passes_the_default_tolerance_and_the_stop_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = build_cstepper(dir.path(), Variant::Good);
+    let csv = dir.path().join("out.csv");
+    let (ok, _, err) = railcosim(&[
+        "simulate",
+        p(&fmu),
+        "--stop",
+        "0.5",
+        "--step",
+        "0.1",
+        "--outputs",
+        "setup.tolerance,setup.stop",
+        "--out",
+        p(&csv),
+    ]);
+    assert!(ok, "{err}");
+    let (h, rows) = read_csv(&csv);
+    assert_eq!(h, ["time", "setup.tolerance", "setup.stop"]);
+    assert_eq!((rows[0][1], rows[0][2]), (1e-6, 0.5));
 }

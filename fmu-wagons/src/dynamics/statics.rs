@@ -16,6 +16,14 @@ pub struct NewtonSettings {
     pub max_iterations: usize,
     /// Finite-difference increment of unknown i, relative to its scale: `fd_relative * scale[i]`.
     pub fd_relative: f64,
+    /// Added to every diagonal entry of the Jacobian, relative to its largest entry: a
+    /// proximal term that keeps directions without stiffness (a body free within a clearance)
+    /// where they are instead of making the Jacobian singular; 0 for plain Newton.
+    pub regularization: f64,
+    /// Largest change of any unknown in one iteration, in units of its scale (the step is
+    /// shortened to it): keeps a nonlinear contact from being linearised far outside its
+    /// range; `f64::INFINITY` for plain Newton.
+    pub max_change: f64,
 }
 
 /// Outcome of a converged solve.
@@ -86,19 +94,35 @@ pub fn newton<E>(
                 jac[(i, j)] = (rp[i] - r[i]) / d;
             }
         }
+        if settings.regularization > 0.0 {
+            let mut big = 0.0_f64;
+            for j in 0..n {
+                for i in 0..n {
+                    big = big.max(jac[(i, j)].abs());
+                }
+            }
+            for i in 0..n {
+                jac[(i, i)] += settings.regularization * big;
+            }
+        }
         let rhs = Mat::<f64>::from_fn(n, 1, |i, _| -r[i]);
         let dx = jac.partial_piv_lu().solve(&rhs);
         if (0..n).any(|i| !dx[(i, 0)].is_finite()) {
             return Err(NewtonError::Singular { iteration: it });
         }
-        let mut lambda = 1.0;
+        let biggest = (0..n).fold(0.0_f64, |m, i| m.max((dx[(i, 0)] / scale[i]).abs()));
+        let mut lambda = if biggest > settings.max_change {
+            settings.max_change / biggest
+        } else {
+            1.0
+        };
         loop {
             for i in 0..n {
                 xt[i] = x[i] + lambda * dx[(i, 0)];
             }
             residual(&xt, &mut rp).map_err(NewtonError::Model)?;
             let rn = norm(&rp);
-            if rn < res || lambda < 1e-3 {
+            if rn < res || lambda < 1e-4 {
                 x.copy_from_slice(&xt);
                 r.copy_from_slice(&rp);
                 res = rn;
@@ -152,6 +176,8 @@ mod tests {
                 tolerance: 1e-12,
                 max_iterations: 50,
                 fd_relative: 1e-6,
+                regularization: 0.0,
+                max_change: f64::INFINITY,
             },
         )
         .unwrap();
@@ -191,6 +217,8 @@ mod tests {
                 tolerance: 1e-10,
                 max_iterations: 20,
                 fd_relative: 1e-7,
+                regularization: 0.0,
+                max_change: f64::INFINITY,
             },
         )
         .unwrap_err();
