@@ -96,21 +96,62 @@ fn one_side_lifts_off() {
 #[test]
 fn rim_stop_beyond_the_clearance() {
     let p = plate();
-    // The sliding-friction slider unstressed at the displacement: only the rim acts.
+    // 1 mm compression: N = 876 kN, friction cap 0.2 N = 175.2 kN
+    let n = 876e6 * 0.001;
     let h = |u: Vector3<f64>| {
-        let st = CentrePlateState {
-            slip: [u.x, u.y],
-            ..CentrePlateState::default()
-        };
-        p.evaluate(&st, &motion(u, Vector3::zeros())).0.force
+        let (f, _) =
+            p.evaluate_detailed(&CentrePlateState::default(), &motion(u, Vector3::zeros()));
+        let fr = f.horizontal_friction;
+        (f.wrench.force - Vector3::new(fr[0], fr[1], 0.0), fr)
     };
-    assert_eq!(h(Vector3::new(0.0029, 0.0, -0.001)).x, 0.0);
-    // 1 mm beyond the 3 mm clearance: 175 kN, radial, any direction (1e-6 relative)
-    let f = h(Vector3::new(0.004, 0.0, -0.001));
-    assert!((f.x + 175e3).abs() < 0.2 && f.y == 0.0);
+    assert_eq!(
+        h(Vector3::new(0.0029, 0.0, -0.001)).0.x,
+        0.0,
+        "inside the clearance: no rim"
+    );
+    // 1 mm beyond the 3 mm clearance: 175 kN, radial, any direction (0.2 N: rounding)
+    let (rim, fr) = h(Vector3::new(0.004, 0.0, -0.001));
+    assert!((rim.x + 175e3).abs() < 0.2 && rim.y == 0.0);
+    // and the friction, slid to its cap mu N against the motion
+    assert!((fr[0] + 0.2 * n).abs() < 1e-6 * n && fr[1] == 0.0);
     let d = 0.004 / 2f64.sqrt();
-    let f = h(Vector3::new(-d, d, -0.001));
-    assert!((f.x - 175e3 / 2f64.sqrt()).abs() < 0.2 && (f.y + 175e3 / 2f64.sqrt()).abs() < 0.2);
+    let (rim, fr) = h(Vector3::new(-d, d, -0.001));
+    assert!((rim.x - 175e3 / 2f64.sqrt()).abs() < 0.2 && (rim.y + 175e3 / 2f64.sqrt()).abs() < 0.2);
+    assert!((fr[0].hypot(fr[1]) - 0.2 * n).abs() < 1e-6 * n);
+}
+
+#[test]
+fn horizontal_friction_holds_then_slides_at_mu_n() {
+    let p = plate();
+    let n = 876e6 * 0.001;
+    let cap = 0.2 * n;
+    let k = p.horizontal_stick_stiffness;
+    // 1.75 mm of stick before sliding; push laterally to 1.5 x that, still inside the 3 mm rim
+    // clearance
+    let travel = cap / k;
+    assert!(1.5 * travel < 0.003);
+    let mut state = CentrePlateState::default();
+    let mut last = 0.0;
+    for i in 0..=100 {
+        let y = 1.5 * travel * i as f64 / 100.0;
+        let (f, next) = p.evaluate_detailed(
+            &state,
+            &motion(Vector3::new(0.0, y, -0.001), Vector3::zeros()),
+        );
+        state = next;
+        last = f.wrench.force.y;
+        if y < travel * (1.0 - 1e-9) {
+            assert!((last + k * y).abs() < 1e-6 * cap, "stick at {y}");
+        }
+    }
+    assert!((last + cap).abs() < 1e-9 * cap, "sliding at mu N: {last}");
+    // unloading from the slid position is elastic: back by one stick travel, zero force
+    let y = 0.5 * travel;
+    let (f, _) = p.evaluate_detailed(
+        &state,
+        &motion(Vector3::new(0.0, y, -0.001), Vector3::zeros()),
+    );
+    assert!(f.wrench.force.y.abs() < 1e-6 * cap, "{}", f.wrench.force.y);
 }
 
 /// Horizontal sliding in the bowl: stick with the slider's stiffness, then sliding at mu N in
@@ -125,7 +166,7 @@ fn plate_slides_in_the_bowl_at_mu_n() {
     // 0.1 mm: stick, F = -k u.
     let (w, s1) = p.evaluate(&st, &motion(Vector3::new(1e-4, 0.0, uz), Vector3::zeros()));
     assert!((w.force.x + p.horizontal_stick_stiffness * 1e-4).abs() < 1e-6);
-    assert_eq!(s1.slip, [0.0, 0.0]);
+    assert_eq!(s1.horizontal_slip, [0.0, 0.0]);
     // 2 mm diagonally: slipping, |F| = mu N opposite to the displacement (1e-9 relative).
     let d = 0.002 / 2f64.sqrt();
     let (w, s2) = p.evaluate(&st, &motion(Vector3::new(d, -d, uz), Vector3::zeros()));
@@ -174,4 +215,17 @@ fn yaw_breaks_away_at_mu_n_two_thirds_r() {
     assert!(close(torque[500], breakaway), "{}", torque[500]);
     // it broke away exactly at psi = breakaway / k: stick up to there (100 of 300 steps)
     assert!(close(torque[100], -breakaway) && torque[99] > -breakaway);
+}
+
+#[test]
+fn unstressed_state_has_no_friction() {
+    let p = plate();
+    let m = motion(
+        Vector3::new(0.001, -0.002, -0.0007),
+        Vector3::new(0.0, 0.0, 0.003),
+    );
+    let (f, _) = p.evaluate_detailed(&p.unstressed_state(&m), &m);
+    assert_eq!(f.horizontal_friction, [0.0, 0.0]);
+    assert_eq!(f.wrench.moment.z, 0.0);
+    assert!(f.normal_force > 0.0);
 }

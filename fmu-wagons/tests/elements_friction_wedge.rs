@@ -148,6 +148,8 @@ fn evaluate_has_no_side_effect_and_rear_mirrors_front() {
     let state = WedgeState {
         column_slip: 0.0003,
         slope_slip: -0.0001,
+        lateral_slip: 0.0,
+        mode_hint: 0,
     };
     let m = RelativeMotion::displaced(Vector3::new(0.002, 0.0, 0.004));
     let a = front.evaluate(&state, &m);
@@ -175,4 +177,235 @@ fn evaluate_has_no_side_effect_and_rear_mirrors_front() {
         dn > 0.0 && dn < front.column_normal_stiffness * 0.001,
         "{dn}"
     );
+}
+
+#[test]
+fn equilibrium_holds_over_random_motion() {
+    // A random walk of the bolster (vertical +-60 mm, towards/away from the column +-8 mm,
+    // lateral +-20 mm) with
+    // the state committed at every step: the wedge must always find its seated equilibrium, and
+    // it must be one: the along-slope balance to 1e-9 of the preload, both friction forces
+    // within their cones, both normal forces compressive.
+    let wedge = FrictionWedge::from_data(&data(), ColumnSide::Ahead);
+    let (s, c) = wedge.slope_angle.sin_cos();
+    let p0 = wedge.control_spring_preload;
+    let mut seed: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut uniform = move || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let (mut w, mut g, mut y) = (0.0f64, 0.0f64, 0.0f64);
+    let mut state = WedgeState::default();
+    let mut slid = [0usize; 2];
+    for _ in 0..20000 {
+        w = (w + 0.002 * uniform()).clamp(-0.06, 0.06);
+        g = (g + 0.0005 * uniform()).clamp(-0.008, 0.008);
+        y = (y + 0.001 * uniform()).clamp(-0.02, 0.02);
+        let m = RelativeMotion::displaced(Vector3::new(g, y, w));
+        let (f, next) = wedge.evaluate_detailed(&state, &m);
+        assert!(f.seated, "loose at w {w} g {g}");
+        let residual =
+            f.control_spring * c - f.column_normal * s + f.column_friction * c + f.slope_friction;
+        assert!(
+            residual.abs() < 1e-9 * p0,
+            "residual {residual} at w {w} g {g}"
+        );
+        assert!(f.column_normal > 0.0 && f.slope_normal > 0.0);
+        assert!(f.column_friction.abs() <= wedge.column_friction * f.column_normal * (1.0 + 1e-9));
+        assert!(f.slope_friction.abs() <= wedge.slope_friction * f.slope_normal * (1.0 + 1e-9));
+        // the column's friction cone holds the vertical and lateral friction together
+        assert!(
+            f.column_friction.hypot(f.lateral_friction)
+                <= wedge.column_friction * f.column_normal * (1.0 + 1e-9)
+        );
+        for (k, sliding) in f.sliding.iter().enumerate() {
+            slid[k] += usize::from(*sliding);
+        }
+        state = next;
+    }
+    // the walk exercised both faces' sliding
+    assert!(slid[0] > 1000 && slid[1] > 100, "{slid:?}");
+}
+
+#[test]
+fn lateral_friction_uses_what_the_vertical_leaves() {
+    let wedge = FrictionWedge::from_data(&data(), ColumnSide::Ahead);
+    let k = wedge.stick_stiffness;
+    // At rest vertically (F_c = 0) the whole cone is lateral: breakaway at mu_c N0 with
+    // N0 = P0 cot(theta) = 21.34 kN, i.e. 6.40 kN after 0.64 mm (1e-9 relative: exact slider).
+    let n0 = wedge.control_spring_preload / wedge.slope_angle.tan();
+    let cap = wedge.column_friction * n0;
+    let mut state = WedgeState::default();
+    let mut fy = 0.0;
+    for i in 0..=100 {
+        let y = 2.0 * cap / k * i as f64 / 100.0;
+        let (f, next) = wedge.evaluate_detailed(
+            &state,
+            &RelativeMotion::displaced(Vector3::new(0.0, y, 0.0)),
+        );
+        fy = f.lateral_friction;
+        assert_eq!(f.wrench.force.y, fy);
+        if y < cap / k * (1.0 - 1e-9) {
+            assert!((fy + k * y).abs() < 1e-9 * cap, "stick at {y}");
+        }
+        state = next;
+    }
+    assert!((fy + cap).abs() < 1e-9 * cap, "{fy} vs {cap}");
+    // While the wedge slides vertically the cone is used up: no lateral friction.
+    let loop_state = {
+        let mut st = WedgeState::default();
+        for i in 0..=500 {
+            let w = 0.01 * i as f64 / 500.0;
+            st = wedge
+                .evaluate(&st, &RelativeMotion::displaced(Vector3::new(0.0, 0.0, w)))
+                .1;
+        }
+        st
+    };
+    let (f, _) = wedge.evaluate_detailed(
+        &loop_state,
+        &RelativeMotion::displaced(Vector3::new(0.0, 0.002, 0.0101)),
+    );
+    assert!(f.sliding[0]);
+    assert!(
+        f.lateral_friction.abs() < 1e-6 * cap,
+        "{}",
+        f.lateral_friction
+    );
+}
+
+#[test]
+fn no_chatter_in_dynamics() {
+    // A quarter of the sprung mass (carbody / 4 + bolster / 2 = 30.1 t) on one spring nest
+    // (preloaded with its static load, so the nominal is the static position) and its two
+    // wedges, the side frame shaken vertically by 5 mm at 3 Hz (the inertial force
+    // m w^2 A = 53 kN far exceeds the 12 kN of wedge friction, so the wedges stick and slip
+    // every cycle). Semi-implicit Euler at 0.1 ms, the wedge states committed at every step as
+    // the group's integrator does. No chatter: in the last two cycles each wedge's vertical force
+    // changes sign exactly twice per cycle.
+    use fmu_wagons::elements::SpringNest;
+    let d = data();
+    let mass = d.carbody.mass / 4.0 + d.bolster.mass / 2.0;
+    let g = 9.81;
+    let nest = SpringNest::from_data(&d).with_preload(Vector3::new(0.0, 0.0, mass * g));
+    let wedges = [
+        FrictionWedge::from_data(&d, ColumnSide::Ahead),
+        FrictionWedge::from_data(&d, ColumnSide::Behind),
+    ];
+    let mut states = [WedgeState::default(); 2];
+    let (amplitude, freq) = (0.005, 3.0);
+    let omega = 2.0 * std::f64::consts::PI * freq;
+    let h = 1e-4;
+    let steps_per_cycle = (1.0 / freq / h).round() as usize;
+    let cycles = 6;
+    let (mut z, mut v) = (0.0f64, 0.0f64);
+    let mut forces = [Vec::new(), Vec::new()];
+    for i in 0..steps_per_cycle * cycles {
+        let t = i as f64 * h;
+        let (zb, vb) = (
+            amplitude * (omega * t).sin(),
+            amplitude * omega * (omega * t).cos(),
+        );
+        let m = RelativeMotion {
+            displacement: Vector3::new(0.0, 0.0, z - zb),
+            velocity: Vector3::new(0.0, 0.0, v - vb),
+            ..RelativeMotion::default()
+        };
+        let mut fz = nest.wrench(&m).force.z - mass * g;
+        for k in 0..2 {
+            let (w, next) = wedges[k].evaluate(&states[k], &m);
+            fz += w.force.z;
+            states[k] = next;
+            if i >= steps_per_cycle * (cycles - 2) {
+                forces[k].push(w.force.z);
+            }
+        }
+        v += h * fz / mass;
+        z += h * v;
+    }
+    for (k, f) in forces.iter().enumerate() {
+        let changes = f
+            .windows(2)
+            .filter(|p| (p[0] > 0.0) != (p[1] > 0.0))
+            .count();
+        assert_eq!(changes, 4, "wedge {k}: sign changes in two cycles");
+        // both sliding levels reached: the wedges really slide every cycle
+        let (lo, hi) = f
+            .iter()
+            .fold((0.0f64, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+        let ((_, f_up), (_, f_down)) = wedges[k].sliding_levels(wedges[k].control_spring_preload);
+        assert!(
+            lo < 0.95 * f_up && hi > 0.95 * f_down,
+            "wedge {k}: {lo} .. {hi}"
+        );
+    }
+}
+
+#[test]
+fn mode_hint_changes_nothing_but_speed() {
+    // The hint only orders the stick/slip combinations tried; the equilibrium is unique, so every
+    // hint (also an out-of-range one) gives the same forces and slips (1e-9 relative: the
+    // tolerance of the consistency check at a stick/slip boundary).
+    let wedge = FrictionWedge::from_data(&data(), ColumnSide::Ahead);
+    let mut state = WedgeState::default();
+    for i in 0..400 {
+        let t = i as f64 / 100.0;
+        let m = RelativeMotion::displaced(Vector3::new(
+            0.003 * (1.3 * t).sin(),
+            0.004 * (2.1 * t).sin(),
+            0.02 * (6.0 * t).sin(),
+        ));
+        let (reference, next) = wedge.evaluate_detailed(&state, &m);
+        for hint in (0..9).chain([200]) {
+            let (f, n) = wedge.evaluate_detailed(
+                &WedgeState {
+                    mode_hint: hint,
+                    ..state
+                },
+                &m,
+            );
+            let scale = wedge.control_spring_preload;
+            assert!(
+                (f.wrench.force - reference.wrench.force).norm() < 1e-9 * scale,
+                "{i} {hint}"
+            );
+            assert!((n.column_slip - next.column_slip).abs() < 1e-12);
+            assert!((n.slope_slip - next.slope_slip).abs() < 1e-12);
+            assert!((n.lateral_slip - next.lateral_slip).abs() < 1e-12);
+        }
+        state = next;
+    }
+}
+
+#[test]
+fn unstressed_state_is_the_frictionless_equilibrium() {
+    // After a frictionless static solve the sliders start unstressed: at that state and motion
+    // the wedge's three friction forces vanish and its force equals that of the same wedge with
+    // both coefficients zero (1e-9 relative: the same equations).
+    let d = data();
+    let mut free = d.clone();
+    free.friction_wedge.column_friction = 0.0;
+    free.friction_wedge.slope_friction = 0.0;
+    for side in [ColumnSide::Ahead, ColumnSide::Behind] {
+        let wedge = FrictionWedge::from_data(&d, side);
+        let frictionless = FrictionWedge::from_data(&free, side);
+        let m = RelativeMotion::displaced(Vector3::new(0.0015, -0.004, -0.07));
+        let st = wedge.unstressed_state(&m);
+        let (f, next) = wedge.evaluate_detailed(&st, &m);
+        let scale = wedge.control_spring_preload;
+        assert!(f.column_friction.abs() < 1e-9 * scale, "{f:?}");
+        assert!(f.slope_friction.abs() < 1e-9 * scale && f.lateral_friction.abs() < 1e-9 * scale);
+        let (g, _) = frictionless.evaluate_detailed(&WedgeState::default(), &m);
+        assert!(
+            (f.wrench.force - g.wrench.force).norm() < 1e-9 * scale,
+            "{f:?} vs {g:?}"
+        );
+        // and it is a stuck state: evaluating again changes no slip
+        assert_eq!(
+            (next.column_slip, next.slope_slip),
+            (st.column_slip, st.slope_slip)
+        );
+    }
 }

@@ -41,6 +41,16 @@ fn shipped_file_parses() {
     let d = WagonData::load(&WagonData::shipped_path()).unwrap();
     assert_eq!(d.spring_nest.coils, 7);
     assert_eq!(d.friction_wedge.wedges_per_side, 2);
+    // the sections typed elsewhere reach the model verbatim
+    let raw: toml::Table = toml::from_str(&shipped_text()).unwrap();
+    assert_eq!(
+        Some(&toml::Value::Table(d.contact.clone())),
+        raw.get("contact")
+    );
+    assert_eq!(
+        Some(&toml::Value::Table(d.solver.clone())),
+        raw.get("solver")
+    );
     // The [contact] and [solver] sections are typed by their users; both must parse there.
     let name = WagonData::shipped_path().display().to_string();
     let solver = fmu_wagons::group::SolverSettings::from_table(&d.solver, &name).unwrap();
@@ -222,6 +232,11 @@ fn unphysical_values_are_refused_by_key() {
             "friction_wedge.slope_friction",
         ),
         ("gap = 0.0254", "gap = -0.001", "side_bearing.gap"),
+        (
+            "wedges_per_side",
+            "wedges_per_side = 3",
+            "friction_wedge.wedges_per_side",
+        ),
         (
             "inertia = [91.6",
             "inertia = [91.6, 340.3, 1000.0]",

@@ -13,10 +13,15 @@
 //!   delta) cos(phi - phi0) = 2 a sin alpha + b (alpha + sin alpha cos alpha) (alpha = pi in full
 //!   contact: 2 pi a and pi b). In full contact this is a vertical spring K and a roll and pitch
 //!   stiffness K R^2 / 2; beyond that one side lifts off and the moment saturates.
-//! - horizontal: free within the rim clearance c (radially), then -k_rim (rho - c) along the
-//!   radial direction of (u_x, u_y).
+//! - horizontal: the plate's friction in its bowl, an isotropic elasto-plastic slider on
+//!   (u_x, u_y) with stick stiffness k_h, capped at mu N; in parallel the rim, free within the
+//!   radial clearance c, then -k_rim (rho - c) along the radial direction of (u_x, u_y). Without
+//!   the friction the carbody would float freely within the clearance (no stiffness at all on
+//!   tangent track, a singular static equilibrium).
 //! - yaw: an elasto-plastic slider on the relative yaw angle, stick stiffness k_psi, breakaway
 //!   torque mu N (2/3) R (a disc of radius R under uniform pressure), N the ring's vertical force.
+//!   The yaw and horizontal sliders share mu but not their capacity (the coupling of sliding and
+//!   turning on one face is neglected).
 
 use std::f64::consts::PI;
 
@@ -25,13 +30,13 @@ use nalgebra::Vector3;
 use super::{slider, RelativeMotion, Wrench};
 use crate::data::WagonData;
 
-/// The hidden state of the centre plate: the friction sliders' slip coordinates.
+/// The hidden state of the centre plate: its friction sliders' slip coordinates.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CentrePlateState {
     /// Relative yaw angle at which the yaw slider is unstressed, rad.
     pub yaw_slip: f64,
-    /// Relative horizontal position (x, y) at which the sliding-friction slider is unstressed, m.
-    pub slip: [f64; 2],
+    /// Horizontal position (x, y) at which the horizontal slider is unstressed, m.
+    pub horizontal_slip: [f64; 2],
 }
 
 /// One centre plate.
@@ -49,7 +54,7 @@ pub struct CentrePlate {
     pub yaw_friction: f64,
     /// Stick stiffness of the yaw slider, N m/rad.
     pub yaw_stick_stiffness: f64,
-    /// Stick stiffness of the horizontal sliding-friction slider, N/m.
+    /// Stick stiffness of the horizontal slider, N/m.
     pub horizontal_stick_stiffness: f64,
 }
 
@@ -64,6 +69,9 @@ pub struct CentrePlateForces {
     pub contact_half_angle: f64,
     /// The yaw friction's breakaway torque mu N (2/3) R at this normal force, N m.
     pub breakaway_torque: f64,
+    /// The horizontal friction force on the carbody (x, y), N (the rest of the horizontal
+    /// force is the rim's).
+    pub horizontal_friction: [f64; 2],
 }
 
 impl CentrePlate {
@@ -84,6 +92,15 @@ impl CentrePlate {
     /// The centre plate point in bogie coordinates.
     pub fn point(d: &WagonData) -> Vector3<f64> {
         Vector3::new(0.0, 0.0, d.geometry.centre_plate_height)
+    }
+
+    /// The slider state in which the plate, at motion `m`, has no friction force or torque: every
+    /// slip coordinate at the current displacement (for the initial state after a static solve).
+    pub fn unstressed_state(&self, m: &RelativeMotion) -> CentrePlateState {
+        CentrePlateState {
+            yaw_slip: m.rotation.z,
+            horizontal_slip: [m.displacement.x, m.displacement.y],
+        }
     }
 
     /// The wrench on the carbody (B) in the bolster's axes and the next slider state.
@@ -107,7 +124,7 @@ impl CentrePlate {
         // delta(phi) = a + b cos(phi - phi0), b cos phi0 = R theta_y, b sin phi0 = -R theta_x
         let a = -u.z;
         let (bc, bs) = (r * th.y, -r * th.x);
-        let b = bc.hypot(bs);
+        let b = (bc * bc + bs * bs).sqrt(); // (no hypot: mm and mrad cannot overflow)
         let (i0, ic, alpha) = if a >= b {
             (2.0 * PI * a, PI * b, PI)
         } else if a <= -b {
@@ -134,43 +151,45 @@ impl CentrePlate {
         let my = -per_radian * r * cos0 * ic;
 
         // rim: a radial stop beyond the play
-        let rho = u.x.hypot(u.y);
+        let rho = (u.x * u.x + u.y * u.y).sqrt();
         let over = rho - self.rim_clearance;
-        let (mut fx, mut fy) = if over > 0.0 {
+        let (fx, fy) = if over > 0.0 {
             let k = -self.rim_stiffness * over / rho;
             (k * u.x, k * u.y)
         } else {
             (0.0, 0.0)
         };
-        // Sliding friction of the plate in the bowl (the same surface and coefficient as the
-        // yaw friction), a 2-D elasto-plastic slider: without it the carbody would float
-        // undamped within the rim clearance.
-        let k_h = self.horizontal_stick_stiffness;
-        let (tx, ty) = (-k_h * (u.x - state.slip[0]), -k_h * (u.y - state.slip[1]));
-        let cap = (self.yaw_friction * normal).max(0.0);
-        let t = tx.hypot(ty);
-        let (sx, sy, slip) = if t <= cap {
-            (tx, ty, state.slip)
+
+        // horizontal friction: isotropic slider, capped at mu N
+        let kh = self.horizontal_stick_stiffness;
+        let [sx, sy] = state.horizontal_slip;
+        let (tx, ty) = (-kh * (u.x - sx), -kh * (u.y - sy));
+        let trial = (tx * tx + ty * ty).sqrt();
+        let cap = self.yaw_friction * normal;
+        let (hx, hy, horizontal_slip) = if trial <= cap {
+            (tx, ty, state.horizontal_slip)
         } else {
-            let (sx, sy) = (tx * cap / t, ty * cap / t);
-            (sx, sy, [u.x + sx / k_h, u.y + sy / k_h])
+            let (hx, hy) = (tx * cap / trial, ty * cap / trial);
+            (hx, hy, [u.x + hx / kh, u.y + hy / kh])
         };
-        fx += sx;
-        fy += sy;
 
         let breakaway = self.yaw_friction * normal * (2.0 / 3.0) * r;
         let (mz, yaw_slip) = slider(self.yaw_stick_stiffness, th.z, state.yaw_slip, breakaway);
         (
             CentrePlateForces {
                 wrench: Wrench {
-                    force: Vector3::new(fx, fy, normal),
+                    force: Vector3::new(fx + hx, fy + hy, normal),
                     moment: Vector3::new(mx, my, mz),
                 },
                 normal_force: normal,
                 contact_half_angle: alpha,
                 breakaway_torque: breakaway,
+                horizontal_friction: [hx, hy],
             },
-            CentrePlateState { yaw_slip, slip },
+            CentrePlateState {
+                yaw_slip,
+                horizontal_slip,
+            },
         )
     }
 }

@@ -46,8 +46,15 @@
 //! keeping the consistent one. The lumped normal compliance (softer than k) lets the wedge
 //! reseat along its slope at a stroke reversal, so that the slope face reaches its friction
 //! limit as in the closed forms above; with a rigid column the slope slider would keep whatever
-//! force it had and the slope friction would never act in vertical strokes. The wedge's column
-//! friction acts vertically only (its lateral share is neglected).
+//! force it had and the slope friction would never act in vertical strokes.
+//!
+//! Laterally the wedge moves with the bolster (the pocket's side walls guide it), so the column
+//! friction also resists the bolster's lateral motion relative to the side frame: a third slider
+//! on u_y with the same stick stiffness, capped by what the vertical friction leaves of the
+//! column's friction cone, sqrt((mu_c N)^2 - F_c^2) (vertical first: while the wedge slides
+//! vertically the cone is used up and the lateral friction vanishes, the limit of a slip velocity
+//! that is mostly vertical; the exact isotropic cone would couple the lateral motion into the
+//! wedge's equilibrium).
 
 use nalgebra::Vector3;
 
@@ -71,6 +78,13 @@ pub struct WedgeState {
     pub column_slip: f64,
     /// Position of the wedge along its slope at which the slope slider is unstressed, m.
     pub slope_slip: f64,
+    /// Lateral position of the wedge (with the bolster) relative to the column at which the
+    /// column's lateral slider is unstressed, m.
+    pub lateral_slip: f64,
+    /// The stick/slip combination of the two faces found at the last evaluation, tried first
+    /// at the next one. A speed hint only: the equilibrium is unique, so any value (0 for a new
+    /// wedge) gives the same result.
+    pub mode_hint: u8,
 }
 
 /// One friction wedge with its control spring.
@@ -92,6 +106,8 @@ pub struct FrictionWedge {
     pub stick_stiffness: f64,
     /// Lumped normal stiffness of the column face, N/m.
     pub column_normal_stiffness: f64,
+    /// sin and cos of the slope angle (cached: the step loop evaluates 32 wedges).
+    sin_cos: (f64, f64),
 }
 
 /// Everything the wedge transmits, for tests and outputs (forces in N, on the wedge unless
@@ -104,6 +120,8 @@ pub struct WedgeForces {
     pub column_normal: f64,
     /// Column friction on the wedge, vertical (up positive) = the vertical force on the bolster.
     pub column_friction: f64,
+    /// Column friction on the wedge, lateral (left positive) = the lateral force on the bolster.
+    pub lateral_friction: f64,
     /// Slope normal force S.
     pub slope_normal: f64,
     /// Slope friction on the wedge along t (deeper into the gap positive).
@@ -114,7 +132,13 @@ pub struct WedgeForces {
     pub pocket_travel: f64,
     /// Whether each face slides (column, slope).
     pub sliding: [bool; 2],
+    /// False when the wedge is loose (its control spring at its free length: the bolster has
+    /// moved so far from the column that nothing holds the wedge) and transmits nothing.
+    pub seated: bool,
 }
+
+/// Stick/slip combinations of the wedge's two faces.
+const MODE_COUNT: usize = 9;
 
 /// `a + b q`.
 #[derive(Clone, Copy)]
@@ -149,6 +173,7 @@ impl FrictionWedge {
             slope_friction: f.slope_friction,
             stick_stiffness: f.stick_stiffness,
             column_normal_stiffness: f.column_normal_stiffness,
+            sin_cos: f.slope_angle_deg.to_radians().sin_cos(),
         }
     }
 
@@ -181,6 +206,24 @@ impl FrictionWedge {
         )
     }
 
+    /// The slider state in which the wedge, at motion `m`, has all three friction forces zero:
+    /// the wedge seated where its spring and column alone balance it,
+    /// q = -k_n g sin(theta) / (k_cs cos^2(theta) + k_n sin^2(theta)), and every slip coordinate at
+    /// the current displacement. For the initial state after a frictionless static solve: the
+    /// sliders then start unstressed at the equilibrium.
+    pub fn unstressed_state(&self, m: &RelativeMotion) -> WedgeState {
+        let (s, c) = self.sin_cos;
+        let kn = self.column_normal_stiffness;
+        let g = self.column_sign * m.displacement.x;
+        let q = -kn * g * s / (self.control_spring_stiffness * c * c + kn * s * s);
+        WedgeState {
+            column_slip: m.displacement.z + c * q,
+            slope_slip: q,
+            lateral_slip: m.displacement.y,
+            mode_hint: 0,
+        }
+    }
+
     /// The wrench on the bolster (B) in the side frame's axes and the next slider state.
     pub fn evaluate(&self, state: &WedgeState, m: &RelativeMotion) -> (Wrench, WedgeState) {
         let (f, s) = self.evaluate_detailed(state, m);
@@ -193,7 +236,7 @@ impl FrictionWedge {
         state: &WedgeState,
         m: &RelativeMotion,
     ) -> (WedgeForces, WedgeState) {
-        let (s, c) = self.slope_angle.sin_cos();
+        let (s, c) = self.sin_cos;
         let (k, kn, kcs) = (
             self.stick_stiffness,
             self.column_normal_stiffness,
@@ -211,7 +254,7 @@ impl FrictionWedge {
         let tol = 1e-9 * p0;
 
         // (column mode, slope mode): 0 stick, +-1 sliding with the friction force along +-.
-        const MODES: [(f64, f64); 9] = [
+        const MODES: [(f64, f64); MODE_COUNT] = [
             (0.0, 0.0),
             (1.0, 0.0),
             (-1.0, 0.0),
@@ -222,7 +265,14 @@ impl FrictionWedge {
             (-1.0, 1.0),
             (-1.0, -1.0),
         ];
-        for (mc, ms) in MODES {
+        // the last combination first, then all in order
+        let hint = usize::from(state.mode_hint).min(MODE_COUNT - 1);
+        for attempt in 0..=MODE_COUNT {
+            let index = if attempt == 0 { hint } else { attempt - 1 };
+            if attempt > 0 && index == hint {
+                continue;
+            }
+            let (mc, ms) = MODES[index];
             let fc = if mc == 0.0 {
                 column_trial
             } else {
@@ -259,6 +309,10 @@ impl FrictionWedge {
                 continue;
             }
             let (fc, fs) = (fc.at(q), fs.at(q));
+            // lateral: what the vertical friction leaves of the column's cone
+            let lateral_cap = ((mu_c * n) * (mu_c * n) - fc * fc).max(0.0).sqrt();
+            let (fy, lateral_slip) =
+                super::slider(k, m.displacement.y, state.lateral_slip, lateral_cap);
             let next = WedgeState {
                 column_slip: if mc == 0.0 {
                     state.column_slip
@@ -270,20 +324,24 @@ impl FrictionWedge {
                 } else {
                     q + fs / k
                 },
+                lateral_slip,
+                mode_hint: index as u8,
             };
             return (
                 WedgeForces {
                     wrench: Wrench {
-                        force: Vector3::new(-self.column_sign * n, 0.0, fc),
+                        force: Vector3::new(-self.column_sign * n, fy, fc),
                         moment: Vector3::zeros(),
                     },
                     column_normal: n,
                     column_friction: fc,
+                    lateral_friction: fy,
                     slope_normal: sn,
                     slope_friction: fs,
                     control_spring: p,
                     pocket_travel: q,
                     sliding: [mc != 0.0, ms != 0.0],
+                    seated: true,
                 },
                 next,
             );
@@ -295,11 +353,13 @@ impl FrictionWedge {
                 wrench: Wrench::default(),
                 column_normal: 0.0,
                 column_friction: 0.0,
+                lateral_friction: 0.0,
                 slope_normal: 0.0,
                 slope_friction: 0.0,
                 control_spring: 0.0,
                 pocket_travel: f64::NAN,
                 sliding: [false, false],
+                seated: false,
             },
             *state,
         )
