@@ -566,7 +566,11 @@ impl WagonGroup {
         for l in &self.pads {
             // B (wheelset) relative to A (side frame): the pad compresses when A comes down.
             out.push((
-                format!("pad {}", self.bodies[l.b].describe(self.front_wagon)),
+                format!(
+                    "pad {} on {}",
+                    self.bodies[l.b].describe(self.front_wagon),
+                    self.bodies[l.a].describe(self.front_wagon)
+                ),
                 -self.relative(l).displacement,
             ));
         }
