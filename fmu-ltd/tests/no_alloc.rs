@@ -2,7 +2,7 @@
 //! binary only) sees no allocation during doStep, standalone or external.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use model_description::export::{Context, Logger, Model};
 
@@ -10,18 +10,32 @@ use fmu_ltd::fmu::*;
 use fmu_ltd::TrainLtdModel;
 
 struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+// Counted per thread: the test harness's own threads allocate at times (output capture,
+// timers), which made a process-wide count fail now and then (4 allocations seen twice).
+// A const-initialised thread local never allocates itself.
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.realloc(ptr, layout, new) }
     }
 }
@@ -43,7 +57,7 @@ fn do_step_does_not_allocate() {
         m.exit_initialization(&log).unwrap();
         let mut t = 0.0;
         let mut s = 27800.0;
-        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        let before = allocations();
         for h in [1e-3, 2.5e-5, 0.0137, 0.3] {
             if external {
                 m.set_real(VR_FRONT_S, s).unwrap();
@@ -56,7 +70,7 @@ fn do_step_does_not_allocate() {
             t += h;
             s += 18.5 * h;
         }
-        let after = ALLOCATIONS.load(Ordering::SeqCst);
+        let after = allocations();
         assert_eq!(
             after,
             before,
