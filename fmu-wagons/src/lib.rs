@@ -9,5 +9,9 @@ pub mod contact;
 pub mod data;
 pub mod dynamics;
 pub mod elements;
+pub mod fmu;
 pub mod group;
+pub mod signal;
 pub mod track;
+
+pub use fmu::WagonGroupModel;

@@ -86,8 +86,8 @@ pub struct ContactSettings {
     pub search: SearchSettings,
     /// Contact table range and resolution.
     pub table: TableSettings,
-    /// Viscous damping of each loaded contact point along its normal, N s/m: N = K_H delta^1.5
-    /// + c delta', never below zero. Hertz alone is elastic, and the wheelset bouncing and
+    /// Viscous damping of each loaded contact point along its normal, N s/m: N = K_H delta^1.5 +
+    /// c delta', never below zero. Hertz alone is elastic, and the wheelset bouncing and
     /// rolling on its contacts (about 220 Hz) would otherwise ring undamped.
     pub normal_damping: f64,
 }

@@ -100,6 +100,9 @@ pub enum GroupError {
     Data(String),
 }
 
+/// The resultant of one kind of element on a body: its name, force (N) and moment (N m).
+pub type ElementResultant = (&'static str, Vector3<f64>, Vector3<f64>);
+
 /// An element of type `E` between body `a` (at body-fixed `ra`) and body `b` (at `rb`).
 #[derive(Debug, Clone)]
 struct Link<E> {
@@ -670,7 +673,7 @@ impl WagonGroup {
         q: &[f64],
         u: &[f64],
         body: usize,
-    ) -> Result<Vec<(&'static str, Vector3<f64>, Vector3<f64>)>, GroupError> {
+    ) -> Result<Vec<ElementResultant>, GroupError> {
         self.frames(t, q, u)?;
         let rt = self.kin[body].frame.rotation.transpose();
         let mut out = Vec::new();
@@ -1165,5 +1168,107 @@ impl Dynamics for WagonGroup {
     }
     fn after_substep(&mut self, q: &mut [f64], u: &mut [f64]) {
         self.cross_kinks(q, u);
+    }
+}
+
+/// Every hidden state of the group that the next evaluation reads besides (q, u): the friction
+/// sliders of the wedges and centre plates, the draft gears inside the group, the wheelsets'
+/// spin speeds and spin-up accelerations, and each body's count of track kinks behind it. With
+/// (q, u) it makes the continuation bit for bit (FMU states). Route look-up hints are not part
+/// of it: a hinted look-up returns the same value from any hint.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HiddenState {
+    wedges: Vec<WedgeState>,
+    plates: Vec<CentrePlateState>,
+    gears: Vec<GearState>,
+    /// Per wheelset: committed spin (rad/s), trial spin, committed and trial acceleration (m/s^2).
+    wheelsets: Vec<[f64; 4]>,
+    kink_index: Vec<usize>,
+}
+
+impl HiddenState {
+    /// Every value, in a fixed order (for serialization).
+    pub fn values(&self) -> Vec<f64> {
+        let mut v = Vec::new();
+        for w in &self.wedges {
+            v.extend([w.column_slip, w.slope_slip]);
+        }
+        for p in &self.plates {
+            v.extend([p.yaw_slip, p.slip[0], p.slip[1]]);
+        }
+        for g in &self.gears {
+            v.extend([g.f_locked, g.x_gear]);
+        }
+        for w in &self.wheelsets {
+            v.extend(w);
+        }
+        v.extend(self.kink_index.iter().map(|&k| k as f64));
+        v
+    }
+
+    /// Set every value from `values` (as [`HiddenState::values`] wrote them for a group of the
+    /// same shape); `None` if the length does not match.
+    pub fn set_values(&mut self, values: &[f64]) -> Option<()> {
+        let n = 2 * self.wedges.len()
+            + 3 * self.plates.len()
+            + 2 * self.gears.len()
+            + 4 * self.wheelsets.len()
+            + self.kink_index.len();
+        if values.len() != n {
+            return None;
+        }
+        let mut it = values.iter().copied();
+        let mut next = || it.next().expect("length checked");
+        for w in &mut self.wedges {
+            w.column_slip = next();
+            w.slope_slip = next();
+        }
+        for p in &mut self.plates {
+            p.yaw_slip = next();
+            p.slip = [next(), next()];
+        }
+        for g in &mut self.gears {
+            g.f_locked = next();
+            g.x_gear = next();
+        }
+        for w in &mut self.wheelsets {
+            *w = [next(), next(), next(), next()];
+        }
+        for k in &mut self.kink_index {
+            *k = next() as usize;
+        }
+        Some(())
+    }
+}
+
+impl WagonGroup {
+    /// A copy of the hidden states (see [`HiddenState`]).
+    pub fn hidden_state(&self) -> HiddenState {
+        HiddenState {
+            wedges: self.wedge_state.clone(),
+            plates: self.plate_state.clone(),
+            gears: self.gear_state.clone(),
+            wheelsets: self
+                .wheelsets
+                .iter()
+                .map(|w| [w.spin, w.spin_trial, w.accel, w.accel_trial])
+                .collect(),
+            kink_index: self.kink_index.clone(),
+        }
+    }
+
+    /// Restore hidden states taken from this group by [`WagonGroup::hidden_state`].
+    pub fn set_hidden_state(&mut self, h: &HiddenState) {
+        self.wedge_state.clone_from(&h.wedges);
+        self.plate_state.clone_from(&h.plates);
+        self.gear_state.clone_from(&h.gears);
+        for (w, x) in self.wheelsets.iter_mut().zip(&h.wheelsets) {
+            [w.spin, w.spin_trial, w.accel, w.accel_trial] = *x;
+        }
+        self.kink_index.clone_from(&h.kink_index);
+        // The trial states are the next evaluation's scratch; start them from the committed.
+        self.wedge_trial.clone_from(&h.wedges);
+        self.plate_trial.clone_from(&h.plates);
+        self.gear_trial.clone_from(&h.gears);
     }
 }
