@@ -151,8 +151,10 @@ struct FmuSpec {
     identifier: &'static str,
     /// The cargo package of the thin cdylib crate.
     package: &'static str,
-    /// Resources folder relative to the workspace root, if any.
-    resources: Option<&'static str>,
+    /// What goes into `resources/`: (source file or folder relative to the workspace root,
+    /// destination relative to `resources/`, "" = `resources/` itself), so that each crate's
+    /// data keeps the relative layout its files' paths expect.
+    resources: &'static [(&'static str, &'static str)],
     /// Test-only FMUs go to `target/fmu-test/`.
     test_only: bool,
     describe: fn(Option<String>) -> Result<ModelDescription>,
@@ -168,14 +170,34 @@ fn fmus() -> Vec<FmuSpec> {
         FmuSpec {
             identifier: "TrainLTD",
             package: "train-ltd-fmu",
-            resources: Some("fmu-ltd/resources"),
+            resources: &[("fmu-ltd/resources", "")],
             test_only: false,
             describe: describe::<fmu_ltd::TrainLtdModel>,
         },
         FmuSpec {
+            identifier: "WagonGroup",
+            package: "wagon-group-fmu",
+            // The wagon file names its contact data as ../profiles and ../data.
+            resources: &[
+                ("fmu-wagons/resources/wagon.toml", "wagon/wagon.toml"),
+                ("fmu-wagons/profiles", "profiles"),
+                (
+                    "fmu-wagons/data/kalker_coefficients.toml",
+                    "data/kalker_coefficients.toml",
+                ),
+                (
+                    "fmu-wagons/data/contact_material.toml",
+                    "data/contact_material.toml",
+                ),
+                ("fmu-ltd/resources/train4.toml", "train4.toml"),
+            ],
+            test_only: false,
+            describe: describe::<fmu_wagons::WagonGroupModel>,
+        },
+        FmuSpec {
             identifier: "Stepper",
             package: "stepper-fmu",
-            resources: None,
+            resources: &[],
             test_only: true,
             describe: describe::<stepper::Stepper>,
         },
@@ -264,7 +286,10 @@ pub fn run(args: Args) -> Result<()> {
         pack(
             &md,
             &libs,
-            s.resources.map(|r| root.join(r)).as_deref(),
+            &s.resources
+                .iter()
+                .map(|(src, dst)| (root.join(src), *dst))
+                .collect::<Vec<_>>(),
             &out,
         )?;
         println!(
@@ -285,7 +310,7 @@ pub fn run(args: Args) -> Result<()> {
 fn pack(
     md: &ModelDescription,
     libs: &[(Platform, PathBuf)],
-    resources: Option<&Path>,
+    resources: &[(PathBuf, &str)],
     out: &Path,
 ) -> Result<()> {
     let id = &md
@@ -311,8 +336,35 @@ fn pack(
         zip.write_all(&bytes)?;
     }
     zip.add_directory("resources/", opts)?;
-    if let Some(dir) = resources {
-        add_tree(&mut zip, dir, "resources", opts)?;
+    // Folder entries above each destination, each once, parents first.
+    let mut added = std::collections::BTreeSet::new();
+    for (src, dst) in resources {
+        let zname = if dst.is_empty() {
+            "resources".to_string()
+        } else {
+            format!("resources/{dst}")
+        };
+        let mut above: Vec<String> = Path::new(dst)
+            .ancestors()
+            .skip(1)
+            .filter(|p| !p.as_os_str().is_empty())
+            .map(|p| format!("resources/{}/", p.to_string_lossy()))
+            .collect();
+        above.reverse();
+        for d in above {
+            if added.insert(d.clone()) {
+                zip.add_directory(d, opts)?;
+            }
+        }
+        if src.is_dir() {
+            if !dst.is_empty() && added.insert(format!("{zname}/")) {
+                zip.add_directory(format!("{zname}/"), opts)?;
+            }
+            add_tree(&mut zip, src, &zname, opts)?;
+        } else {
+            zip.start_file(&zname, opts)?;
+            zip.write_all(&fs::read(src).with_context(|| format!("reading {}", src.display()))?)?;
+        }
     }
     zip.finish()?;
     Ok(())
