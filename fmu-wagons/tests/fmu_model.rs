@@ -218,3 +218,46 @@ fn tangent_run_holds_the_static_wheel_loads_and_states_restore_bit_for_bit() {
     }
     assert!(m.deserialize_state(&bytes[..bytes.len() - 3]).is_err());
 }
+
+/// A lateral pull the flanges cannot hold ends the simulation as FMI 2.0 provides (a result,
+/// not a fault): the front neighbour's pivot 0.4 m to the left of the centreline, 600 kN of
+/// tension along the coupler line (coupler_line) put about 600 kN x 0.4 / 1.3 = 180 kN
+/// sideways at wagon 120's front pivot, applied as a step: more than the front bogie's flanges
+/// can hold (Nadal 1.34 x 159 kN per climbing wheel). `do_step` returns `ModelError::ended`
+/// (fmi2Discard through the layer) at a time inside the step, naming the wagon and axle; a
+/// fault (fmi2Error) would have no end time. (Observed: wagon 120 axle 2, right wheel, at
+/// 0.244 s.)
+#[test]
+fn a_derailment_ends_the_simulation() {
+    let log = Logger::silent();
+    let mut m = model();
+    m.set_integer(VR_FORCE_DIRECTION, 2).unwrap();
+    m.setup_experiment(0.0, None).unwrap();
+    m.enter_initialization(&log).unwrap();
+    m.exit_initialization(&log).unwrap();
+    m.set_real(VR_FRONT_NEIGHBOUR_Y, 0.4).unwrap();
+    m.set_real(VR_FRONT_FORCE, 600e3).unwrap();
+    m.set_real(VR_REAR_FORCE, 550e3).unwrap();
+    let h = 1e-2;
+    let mut t = 0.0;
+    let end = loop {
+        match m.do_step(t, h, &log) {
+            Ok(()) => t += h,
+            Err(e) => break e,
+        }
+        assert!(t < 3.0, "no derailment in 3 s");
+    };
+    let at = end
+        .ended_at()
+        .unwrap_or_else(|| panic!("a fault, not the end: {}", end.message));
+    assert!(
+        at >= t && at <= t + h,
+        "ended at {at}, step [{t}, {}]",
+        t + h
+    );
+    assert!(
+        end.message.contains("derailment") && end.message.contains("wagon"),
+        "{}",
+        end.message
+    );
+}
