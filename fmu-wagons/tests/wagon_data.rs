@@ -41,7 +41,8 @@ fn shipped_file_parses() {
     let d = WagonData::load(&WagonData::shipped_path()).unwrap();
     assert_eq!(d.spring_nest.coils, 7);
     assert_eq!(d.friction_wedge.wedges_per_side, 2);
-    assert!(d.contact.is_empty() && d.solver.is_empty());
+    // The shipped file carries the contact and solver sections the group reads.
+    assert!(!d.contact.is_empty() && !d.solver.is_empty());
 }
 
 #[test]
