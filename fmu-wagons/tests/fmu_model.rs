@@ -261,3 +261,56 @@ fn a_derailment_ends_the_simulation() {
         end.message
     );
 }
+
+/// `YQ2m` depends neither on the communication step (wagon.md): the filter runs on its own
+/// 0.1 ms grid of simulated time. Under a lateral pull that loads the flanges (front neighbour's
+/// pivot 0.1 m to the left, 300 kN along the coupler line), 0.3 s at h = 1 ms and h = 0.5 ms
+/// give the same `YQ2m` at every common instant to 1e-6 (both sub-step at 0.1 ms; only the
+/// rounding of the step times differs), while the ratio itself moves by far more. A filter
+/// stepped once per communication step would differ at the level of the signal.
+#[test]
+fn yq2m_does_not_depend_on_the_communication_step() {
+    let log = Logger::silent();
+    let names: Vec<u32> = (1..=4)
+        .flat_map(|j| ["left", "right"].map(|s| vr(&format!("wagon[120].axle[{j}].{s}.YQ2m"))))
+        .collect();
+    let yq = vr("wagon[120].axle[1].left.YQ");
+    let run = |h: f64| {
+        let mut m = model();
+        m.set_integer(VR_FORCE_DIRECTION, 2).unwrap();
+        m.setup_experiment(0.0, None).unwrap();
+        m.enter_initialization(&log).unwrap();
+        m.exit_initialization(&log).unwrap();
+        m.set_real(VR_FRONT_NEIGHBOUR_Y, 0.1).unwrap();
+        m.set_real(VR_FRONT_FORCE, 300e3).unwrap();
+        m.set_real(VR_REAR_FORCE, 280e3).unwrap();
+        let per_ms = (1e-3 / h).round() as usize;
+        let mut rows = Vec::new();
+        let mut yq_range = (f64::INFINITY, f64::NEG_INFINITY);
+        for n in 0..300 * per_ms {
+            m.do_step(n as f64 * h, h, &log).unwrap();
+            let x = m.get_real(yq).unwrap();
+            yq_range = (yq_range.0.min(x), yq_range.1.max(x));
+            if (n + 1) % per_ms == 0 {
+                rows.push(
+                    names
+                        .iter()
+                        .map(|&r| m.get_real(r).unwrap())
+                        .collect::<Vec<_>>(),
+                );
+            }
+        }
+        (rows, yq_range)
+    };
+    let (a, range) = run(1e-3);
+    let (b, _) = run(5e-4);
+    assert!(
+        range.1 - range.0 > 0.05,
+        "the pull moves Y/Q too little: {range:?}"
+    );
+    for (k, (ra, rb)) in a.iter().zip(&b).enumerate() {
+        for (x, y) in ra.iter().zip(rb) {
+            assert!((x - y).abs() < 1e-6, "{} ms: YQ2m {x} vs {y}", k + 1);
+        }
+    }
+}
