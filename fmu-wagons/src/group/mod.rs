@@ -50,6 +50,39 @@ pub const WHEELSETS: usize = 4 * WAGONS;
 /// the body's track axes (see [`WagonGroup::breakdown`]).
 pub type ForceShare = (&'static str, Vector3<f64>, Vector3<f64>);
 
+/// The kinds of bogie element, in the order they are applied.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum SuspensionKind {
+    Pads,
+    Springs,
+    Gibs,
+    Bearings,
+    Wedges,
+    Plates,
+}
+
+impl SuspensionKind {
+    const ALL: [SuspensionKind; 6] = [
+        SuspensionKind::Pads,
+        SuspensionKind::Springs,
+        SuspensionKind::Gibs,
+        SuspensionKind::Bearings,
+        SuspensionKind::Wedges,
+        SuspensionKind::Plates,
+    ];
+
+    fn name(self) -> &'static str {
+        match self {
+            SuspensionKind::Pads => "pads",
+            SuspensionKind::Springs => "spring nests",
+            SuspensionKind::Gibs => "gibs",
+            SuspensionKind::Bearings => "side bearings",
+            SuspensionKind::Wedges => "wedges",
+            SuspensionKind::Plates => "centre plates",
+        }
+    }
+}
+
 /// Direction of the boundary forces (DESIGN.md `boundary.force_direction`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ForceDirection {
@@ -730,7 +763,8 @@ impl WagonGroup {
     /// The resultant force and moment (track axes of the body, N and N m) that each kind of
     /// element puts on body `body` at the state (q, u), with the committed hidden states: for
     /// diagnostics and tests. Order: gravity, pads, springs, gibs, side bearings, wedges, centre
-    /// plates, contact, couplers and boundary and resistance.
+    /// plates, contact, couplers and boundary and resistance. It overwrites the trial hidden
+    /// states of the last evaluation: call it between a commit and the next evaluation.
     pub fn breakdown(
         &mut self,
         t: f64,
@@ -748,50 +782,10 @@ impl WagonGroup {
             out.push((name, rt * (now.0 - last.0), rt * (now.1 - last.1)));
             last = now;
         };
-        let pads = std::mem::take(&mut self.pads);
-        for l in &pads {
-            let w = l.element.wrench(&self.relative(l));
-            self.apply(l, &w);
+        for kind in SuspensionKind::ALL {
+            self.suspension_kind(kind);
+            mark(self, kind.name(), &mut out);
         }
-        self.pads = pads;
-        mark(self, "pads", &mut out);
-        let springs = std::mem::take(&mut self.springs);
-        for l in &springs {
-            let w = l.element.wrench(&self.relative(l));
-            self.apply(l, &w);
-        }
-        self.springs = springs;
-        mark(self, "spring nests", &mut out);
-        let gibs = std::mem::take(&mut self.gibs);
-        for l in &gibs {
-            let w = l.element.wrench(&self.relative(l));
-            self.apply(l, &w);
-        }
-        self.gibs = gibs;
-        mark(self, "gibs", &mut out);
-        let bearings = std::mem::take(&mut self.bearings);
-        for l in &bearings {
-            let w = l.element.wrench(&self.relative(l));
-            self.apply(l, &w);
-        }
-        self.bearings = bearings;
-        mark(self, "side bearings", &mut out);
-        let wedges = std::mem::take(&mut self.wedges);
-        for (k, l) in wedges.iter().enumerate() {
-            let m = self.relative(l);
-            let (w, _) = l.element.evaluate(&self.wedge_state[k], &m);
-            self.apply(l, &w);
-        }
-        self.wedges = wedges;
-        mark(self, "wedges", &mut out);
-        let plates = std::mem::take(&mut self.plates);
-        for (k, l) in plates.iter().enumerate() {
-            let m = self.relative(l);
-            let (w, _) = l.element.evaluate(&self.plate_state[k], &m);
-            self.apply(l, &w);
-        }
-        self.plates = plates;
-        mark(self, "centre plates", &mut out);
         self.contact(t)?;
         mark(self, "contact", &mut out);
         self.couplers();
@@ -801,53 +795,75 @@ impl WagonGroup {
 
     /// Stage 2: the bogie elements.
     fn suspension(&mut self) {
-        let pads = std::mem::take(&mut self.pads);
-        for l in &pads {
-            let w = l.element.wrench(&self.relative(l));
+        for kind in SuspensionKind::ALL {
+            self.suspension_kind(kind);
+        }
+    }
+
+    /// One kind of bogie element, all of them.
+    fn suspension_kind(&mut self, kind: SuspensionKind) {
+        match kind {
+            SuspensionKind::Pads => {
+                let pads = std::mem::take(&mut self.pads);
+                self.apply_stateless(&pads, |e, m| e.wrench(m));
+                self.pads = pads;
+            }
+            SuspensionKind::Springs => {
+                let springs = std::mem::take(&mut self.springs);
+                self.apply_stateless(&springs, |e, m| e.wrench(m));
+                self.springs = springs;
+            }
+            SuspensionKind::Gibs => {
+                let gibs = std::mem::take(&mut self.gibs);
+                self.apply_stateless(&gibs, |e, m| e.wrench(m));
+                self.gibs = gibs;
+            }
+            SuspensionKind::Bearings => {
+                let bearings = std::mem::take(&mut self.bearings);
+                self.apply_stateless(&bearings, |e, m| e.wrench(m));
+                self.bearings = bearings;
+            }
+            SuspensionKind::Wedges => {
+                let wedges = std::mem::take(&mut self.wedges);
+                for (k, l) in wedges.iter().enumerate() {
+                    let m = self.relative(l);
+                    let (w, trial) = if self.friction {
+                        l.element.evaluate(&self.wedge_state[k], &m)
+                    } else {
+                        self.wedges_free[k].evaluate(&self.wedge_state[k], &m)
+                    };
+                    self.wedge_trial[k] = trial;
+                    self.apply(l, &w);
+                }
+                self.wedges = wedges;
+            }
+            SuspensionKind::Plates => {
+                let plates = std::mem::take(&mut self.plates);
+                for (k, l) in plates.iter().enumerate() {
+                    let m = self.relative(l);
+                    // The plate's friction stays on in the static solve (the carbody was set
+                    // down centred and friction holds it there): without it the carbody's
+                    // lateral, yaw and longitudinal positions within the rim clearance would be
+                    // undetermined.
+                    let (w, trial) = l.element.evaluate(&self.plate_state[k], &m);
+                    self.plate_trial[k] = trial;
+                    self.apply(l, &w);
+                }
+                self.plates = plates;
+            }
+        }
+    }
+
+    /// Evaluate and apply stateless elements.
+    fn apply_stateless<E>(
+        &mut self,
+        links: &[Link<E>],
+        wrench: impl Fn(&E, &RelativeMotion) -> Wrench,
+    ) {
+        for l in links {
+            let w = wrench(&l.element, &self.relative(l));
             self.apply(l, &w);
         }
-        self.pads = pads;
-        let springs = std::mem::take(&mut self.springs);
-        for l in &springs {
-            let w = l.element.wrench(&self.relative(l));
-            self.apply(l, &w);
-        }
-        self.springs = springs;
-        let gibs = std::mem::take(&mut self.gibs);
-        for l in &gibs {
-            let w = l.element.wrench(&self.relative(l));
-            self.apply(l, &w);
-        }
-        self.gibs = gibs;
-        let bearings = std::mem::take(&mut self.bearings);
-        for l in &bearings {
-            let w = l.element.wrench(&self.relative(l));
-            self.apply(l, &w);
-        }
-        self.bearings = bearings;
-        let wedges = std::mem::take(&mut self.wedges);
-        for (k, l) in wedges.iter().enumerate() {
-            let m = self.relative(l);
-            let (w, trial) = if self.friction {
-                l.element.evaluate(&self.wedge_state[k], &m)
-            } else {
-                self.wedges_free[k].evaluate(&self.wedge_state[k], &m)
-            };
-            self.wedge_trial[k] = trial;
-            self.apply(l, &w);
-        }
-        self.wedges = wedges;
-        let plates = std::mem::take(&mut self.plates);
-        for (k, l) in plates.iter().enumerate() {
-            let m = self.relative(l);
-            // The plate's friction stays on in the static solve (the carbody was set down
-            // centred and friction holds it there): without it the carbody's lateral, yaw and
-            // longitudinal positions within the rim clearance would be undetermined.
-            let (w, trial) = l.element.evaluate(&self.plate_state[k], &m);
-            self.plate_trial[k] = trial;
-            self.apply(l, &w);
-        }
-        self.plates = plates;
     }
 
     /// Stage 3: wheel-rail contact.
