@@ -390,6 +390,13 @@ impl WheelsetContactModel {
         let mut owner = [(0usize, 0usize); MAX_POINTS];
         let mut n_loaded = 0;
         let change = c.pose_change(pose.z, pose.roll);
+        // wheelset axes -> track axes, R = Rz(yaw) Rx(roll), its trigonometry once
+        let (sp, cp) = pose.yaw.sin_cos();
+        let (sr, cr) = pose.roll.sin_cos();
+        let to_track = |v: [f64; 3]| {
+            let w = [v[0], cr * v[1] - sr * v[2], sr * v[1] + cr * v[2]];
+            [cp * w[0] - sp * w[1], sp * w[0] + cp * w[1], w[2]]
+        };
         for (w, side) in [Side::Left, Side::Right].into_iter().enumerate() {
             let wheel = c.wheel(side);
             let wside = match side {
@@ -432,8 +439,8 @@ impl WheelsetContactModel {
                 // Normal damping from the approach rate: the velocity of the wheelset's point
                 // across the rail (y, z: motion along the uniform rail changes no approach).
                 let pk = &kin[n_loaded];
-                let rho = to_track_pose(pose, pk.position_in_wheelset());
-                let nrm = to_track_pose(pose, pk.frame_in_wheelset().n);
+                let rho = to_track(pk.position_in_wheelset());
+                let nrm = to_track(pk.frame_in_wheelset().n);
                 let vy =
                     motion.lateral_velocity + motion.yaw_rate * rho[0] - motion.roll_rate * rho[2];
                 let vz = motion.vertical_velocity + motion.roll_rate * rho[1];
@@ -465,13 +472,6 @@ impl WheelsetContactModel {
             &mut pf[..n_loaded],
         )?;
         out.spin_speed = sol.spin_speed;
-        // wheelset axes -> track axes, R = Rz(yaw) Rx(roll), its trigonometry once
-        let (sp, cp) = pose.yaw.sin_cos();
-        let (sr, cr) = pose.roll.sin_cos();
-        let to_track = |v: [f64; 3]| {
-            let w = [v[0], cr * v[1] - sr * v[2], sr * v[1] + cr * v[2]];
-            [cp * w[0] - sp * w[1], sp * w[0] + cp * w[1], w[2]]
-        };
         for i in 0..n_loaded {
             let (w, k) = owner[i];
             // N n + fx t1 + fy t2 and the spin moment mz n (as `resultant_in_track`)
@@ -561,13 +561,4 @@ fn cross(u: [f64; 3], v: [f64; 3]) -> [f64; 3] {
         u[2] * v[0] - u[0] * v[2],
         u[0] * v[1] - u[1] * v[0],
     ]
-}
-
-/// Wheelset axes -> track axes at `pose` (`R = Rz(yaw) Rx(roll)`).
-#[inline]
-fn to_track_pose(pose: &WheelsetPose, v: [f64; 3]) -> [f64; 3] {
-    let (sp, cp) = pose.yaw.sin_cos();
-    let (sr, cr) = pose.roll.sin_cos();
-    let w = [v[0], cr * v[1] - sr * v[2], sr * v[1] + cr * v[2]];
-    [cp * w[0] - sp * w[1], sp * w[0] + cp * w[1], w[2]]
 }
