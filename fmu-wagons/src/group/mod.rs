@@ -307,7 +307,28 @@ impl WagonGroup {
         let dofs = offset;
         let id = |w: usize, local: usize| w * BODIES_PER_WAGON + local;
         // Body-fixed vector of a point given in wagon coordinates.
-        let rel = |bodies: &Vec<BodySpec>, body: usize, p: Vector3<f64>| p - bodies[body].nominal;
+        // An element between bodies a and b at the point p of the nominal assembly (wagon
+        // coordinates): each body's attachment is p from its own centre of mass.
+        fn link<E>(
+            bodies: &[BodySpec],
+            element: E,
+            a: usize,
+            b: usize,
+            p: Vector3<f64>,
+        ) -> Link<E> {
+            Link {
+                element,
+                a,
+                ra: p - bodies[a].nominal,
+                b,
+                rb: p - bodies[b].nominal,
+            }
+        }
+        // The wedges once more without friction, for the static solve.
+        let mut free = wagon.clone();
+        free.friction_wedge.column_friction = 0.0;
+        free.friction_wedge.slope_friction = 0.0;
+        let mut wedges_free = Vec::new();
         let mut pads = Vec::new();
         let mut springs = Vec::new();
         let mut wedges = Vec::new();
@@ -335,58 +356,24 @@ impl WagonGroup {
                     for (axle_in_bogie, pts) in AdapterPad::points(wagon).iter().enumerate() {
                         let p = pts[side] + bx;
                         let ws = id(w, WHEELSET + 2 * b + axle_in_bogie);
-                        pads.push(Link {
-                            element: pad,
-                            a: frame,
-                            ra: rel(&bodies, frame, p),
-                            b: ws,
-                            rb: rel(&bodies, ws, p),
-                        });
+                        pads.push(link(&bodies, pad, frame, ws, p));
                     }
                     let p = SpringNest::points(wagon)[side] + bx;
-                    springs.push(Link {
-                        element: nest,
-                        a: frame,
-                        ra: rel(&bodies, frame, p),
-                        b: bolster,
-                        rb: rel(&bodies, bolster, p),
-                    });
+                    springs.push(link(&bodies, nest, frame, bolster, p));
                     for (col, column) in [ColumnSide::Ahead, ColumnSide::Behind].iter().enumerate()
                     {
                         let p = FrictionWedge::points(wagon)[side][col] + bx;
-                        wedges.push(Link {
-                            element: FrictionWedge::from_data(wagon, *column),
-                            a: frame,
-                            ra: rel(&bodies, frame, p),
-                            b: bolster,
-                            rb: rel(&bodies, bolster, p),
-                        });
+                        let wedge = FrictionWedge::from_data(wagon, *column);
+                        wedges.push(link(&bodies, wedge, frame, bolster, p));
+                        wedges_free.push(FrictionWedge::from_data(&free, *column));
                     }
                     let p = BolsterGib::points(wagon)[side] + bx;
-                    gibs.push(Link {
-                        element: gib,
-                        a: frame,
-                        ra: rel(&bodies, frame, p),
-                        b: bolster,
-                        rb: rel(&bodies, bolster, p),
-                    });
+                    gibs.push(link(&bodies, gib, frame, bolster, p));
                     let p = SideBearing::points(wagon)[side] + bx;
-                    bearings.push(Link {
-                        element: bearing,
-                        a: bolster,
-                        ra: rel(&bodies, bolster, p),
-                        b: carbody,
-                        rb: rel(&bodies, carbody, p),
-                    });
+                    bearings.push(link(&bodies, bearing, bolster, carbody, p));
                 }
                 let p = CentrePlate::point(wagon) + bx;
-                plates.push(Link {
-                    element: plate,
-                    a: bolster,
-                    ra: rel(&bodies, bolster, p),
-                    b: carbody,
-                    rb: rel(&bodies, carbody, p),
-                });
+                plates.push(link(&bodies, plate, bolster, carbody, p));
             }
         }
         let g = &wagon.geometry;
@@ -430,21 +417,6 @@ impl WagonGroup {
                 half_length: 0.5 * vt.length,
             });
         }
-        let mut free = wagon.clone();
-        free.friction_wedge.column_friction = 0.0;
-        free.friction_wedge.slope_friction = 0.0;
-        let wedges_free = wedges
-            .iter()
-            .enumerate()
-            .map(|(k, _)| {
-                let column = if k % 2 == 0 {
-                    ColumnSide::Ahead
-                } else {
-                    ColumnSide::Behind
-                };
-                FrictionWedge::from_data(&free, column)
-            })
-            .collect();
         let n_bodies = bodies.len();
         let n_wedges = wedges.len();
         let n_plates = plates.len();
@@ -533,11 +505,16 @@ impl WagonGroup {
     /// Running plus curving resistance of wagon `w` with its centre at `s` at speed `v`, N
     /// (magnitude, opposing the motion).
     pub fn wagon_resistance(&self, w: usize, s: f64, v: f64) -> f64 {
+        self.resistance_hinted(w, s, v, &mut [0, 0])
+    }
+
+    /// [`WagonGroup::wagon_resistance`] with route hints for the wagon's two ends.
+    fn resistance_hinted(&self, w: usize, s: f64, v: f64, hints: &mut [u32; 2]) -> f64 {
         let r = self.resistance[w];
-        r.running.magnitude(v)
-            + r.curving_per_rad
-                * (self.route.abs_curvature_integral(s + r.half_length)
-                    - self.route.abs_curvature_integral(s - r.half_length))
+        let route = &self.route;
+        let a_front = route.abs_curvature_integral_hinted(s + r.half_length, &mut hints[0]);
+        let a_rear = route.abs_curvature_integral_hinted(s - r.half_length, &mut hints[1]);
+        r.running.magnitude(v) + r.curving_per_rad * (a_front - a_rear)
     }
 
     /// Vertical stiffness of one adapter pad, one spring nest and one centre plate, N/m, and
@@ -983,17 +960,11 @@ impl WagonGroup {
             let b = Self::body_index(w, CARBODY);
             let k = self.kin[b];
             let v = k.track_velocity().x;
-            let r = self.resistance[w];
             let dir = opposing(v, self.inv_v_reg);
             let s = k.frame.s;
-            let h = &mut self.curv_hints[w];
-            let a_front = self
-                .route
-                .abs_curvature_integral_hinted(s + r.half_length, &mut h[0]);
-            let a_rear = self
-                .route
-                .abs_curvature_integral_hinted(s - r.half_length, &mut h[1]);
-            let magnitude = r.running.magnitude(v) + r.curving_per_rad * (a_front - a_rear);
+            let mut hints = self.curv_hints[w];
+            let magnitude = self.resistance_hinted(w, s, v, &mut hints);
+            self.curv_hints[w] = hints;
             // At rail height on a marker that follows the track below the carbody centre.
             let tangent = k.frame.rotation.column(0).into_owned();
             let marker = k.frame.position;
