@@ -47,6 +47,14 @@ impl RunningResistance {
     }
 }
 
+/// Curving resistance of a vehicle per unit mean |curvature| over its length, N m: the
+/// specific resistance `coefficient / R` (N/kN, R in m) times the weight in kN. Divided by the
+/// vehicle's length it is the force per rad of |curvature| integral over the vehicle.
+#[inline]
+pub fn curving_coefficient(coefficient: f64, mass: f64, gravity: f64) -> f64 {
+    coefficient * 1e-3 * mass * gravity
+}
+
 /// The direction factor of a resistance at speed v: -sign(v), linear through zero below the
 /// regularisation speed v_reg (m/s) so that the force does not jump at standstill; the
 /// argument is 1 / v_reg (s/m).

@@ -289,8 +289,11 @@ impl Train {
                     .as_ref()
                     .map(|r| RunningResistance::new(r, vt.mass, vt.axles, g)),
             );
-            t.curving_coefficient[i] =
-                sc.environment.curving_resistance_coefficient * 1e-3 * vt.mass * g;
+            t.curving_coefficient[i] = crate::resistance::curving_coefficient(
+                sc.environment.curving_resistance_coefficient,
+                vt.mass,
+                g,
+            );
             t.curving_per_rad[i] = t.curving_coefficient[i] / vt.length;
             if let Some(tr) = &vt.traction {
                 let curve = curve_names

@@ -93,6 +93,17 @@ pub struct ContactSettings {
 }
 
 impl ContactSettings {
+    /// The settings from the `[contact]` table of a parsed wagon data file (`origin` names the
+    /// file in errors).
+    pub fn from_table(table: &toml::Table, origin: &str) -> Result<Self, ContactError> {
+        toml::Value::Table(table.clone())
+            .try_into()
+            .map_err(|e: toml::de::Error| ContactError::Settings {
+                origin: origin.to_string(),
+                message: format!("[contact]: {e}"),
+            })
+    }
+
     /// The `[contact]` table of a TOML document (e.g. the wagon data file); `origin` names the
     /// file in errors.
     pub fn from_toml_section(text: &str, origin: &str) -> Result<Self, ContactError> {

@@ -409,11 +409,11 @@ impl WagonGroup {
             })?;
             resistance.push(WagonResistance {
                 running: RunningResistance::new(&vt.resistance, vt.mass, vt.axles, gravity),
-                curving_per_rad: scenario.environment.curving_resistance_coefficient
-                    * 1e-3
-                    * vt.mass
-                    * gravity
-                    / vt.length,
+                curving_per_rad: fmu_ltd::resistance::curving_coefficient(
+                    scenario.environment.curving_resistance_coefficient,
+                    vt.mass,
+                    gravity,
+                ) / vt.length,
                 half_length: 0.5 * vt.length,
             });
         }
@@ -481,7 +481,8 @@ impl WagonGroup {
         let scenario =
             Scenario::load(scenario_file).map_err(|e| GroupError::Data(e.to_string()))?;
         let name = wagon_file.display().to_string();
-        let contact = ContactSettings::from_table(&wagon.contact, &name)?;
+        let contact = ContactSettings::from_table(&wagon.contact, &name)
+            .map_err(|e| GroupError::Data(e.to_string()))?;
         let solver = SolverSettings::from_table(&wagon.solver, &name)?;
         let dir = wagon_file.parent().unwrap_or(Path::new("."));
         Ok((WagonGroup::new(&wagon, &contact, dir, &scenario)?, solver))
@@ -1207,19 +1208,6 @@ impl WagonGroup {
     pub fn relax_friction(&mut self) {
         self.wedge_state.copy_from_slice(&self.wedge_trial);
         self.plate_state.copy_from_slice(&self.plate_trial);
-    }
-}
-
-trait ContactSettingsExt {
-    fn from_table(table: &toml::Table, file: &str) -> Result<ContactSettings, GroupError>;
-}
-
-impl ContactSettingsExt for ContactSettings {
-    /// From the raw `[contact]` table of the wagon data file `file`.
-    fn from_table(table: &toml::Table, file: &str) -> Result<ContactSettings, GroupError> {
-        toml::Value::Table(table.clone())
-            .try_into()
-            .map_err(|e| GroupError::Data(format!("{file}: [contact]: {e}")))
     }
 }
 
