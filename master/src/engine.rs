@@ -19,6 +19,7 @@ use std::collections::BTreeMap;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Condvar, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, bail, Context as _, Result};
@@ -73,6 +74,20 @@ pub enum Columns {
     Chosen(Vec<(usize, String)>),
 }
 
+/// Watches Real variables at every communication point (after initialization, after every step,
+/// and at the time an FMU ended the simulation), e.g. the railway summary of
+/// [`crate::railway`]; the engine knows nothing of what the values mean.
+pub trait Observer: Send {
+    /// The Real variables to watch, as (component index, variable name), given each component's
+    /// instance name and modelDescription. Called once, before instantiation.
+    fn watch(&mut self, components: &[(&str, &ModelDescription)]) -> Result<Vec<(usize, String)>>;
+    /// The watched values at time `t` (s), in the order [`Observer::watch`] gave. Called in the
+    /// step loop: it must not allocate.
+    fn observe(&mut self, t: f64, values: &[f64]);
+    /// Adds what it found to the summary at the end of the run.
+    fn finish(&mut self, summary: &mut Summary);
+}
+
 /// Everything a run needs.
 pub struct Setup {
     pub components: Vec<ComponentSpec>,
@@ -97,6 +112,11 @@ pub struct Setup {
     pub strategy: String,
     /// When loading started (unpacking), for `init_s`.
     pub loading_started: Instant,
+    /// Watches outputs at every communication point and adds to the summary (`None`: nothing).
+    pub observer: Option<Box<dyn Observer>>,
+    /// Under Jacobi, step the components on threads of their own (one per component; results
+    /// equal the sequential Jacobi bit for bit). Ignored under Gauss-Seidel.
+    pub jacobi_threads: bool,
 }
 
 /// Initialization Mode propagation: at most this many passes ...
@@ -226,10 +246,9 @@ struct Comp {
     rec_int_col: Vec<usize>,
     rec_bool: Batch<i32>,
     rec_bool_col: Vec<usize>,
-    /// `.YQ` outputs watched at every communication point and their running peaks |Y/Q|.
-    yq: Batch<f64>,
-    yq_peak: Vec<f64>,
-    yq_key: Vec<String>,
+    /// Variables the observer watches, and where they go in the observer's value buffer.
+    watch: Batch<f64>,
+    watch_at: Vec<usize>,
     fmu: Fmu,
 }
 
@@ -283,11 +302,16 @@ impl Comp {
         self.inst.get_boolean(
             &self.out_bool,
             &mut bus.boolean[self.out_bool_off..self.out_bool_off + n],
-        )?;
-        if !self.yq.vrs.is_empty() {
-            self.inst.get_real(&self.yq.vrs, &mut self.yq.vals)?;
-            for (p, v) in self.yq_peak.iter_mut().zip(&self.yq.vals) {
-                *p = p.max(v.abs());
+        )
+    }
+
+    /// Reads the watched variables into `values` (the observer's buffer).
+    #[inline]
+    fn get_watched(&mut self, values: &mut [f64]) -> Result<(), CallError> {
+        if !self.watch.vrs.is_empty() {
+            self.inst.get_real(&self.watch.vrs, &mut self.watch.vals)?;
+            for (&v, &i) in self.watch.vals.iter().zip(&self.watch_at) {
+                values[i] = v;
             }
         }
         Ok(())
@@ -340,6 +364,10 @@ pub struct Engine {
     init_passes: usize,
     bodies: Option<i64>,
     dofs: Option<i64>,
+    observer: Option<Box<dyn Observer>>,
+    /// The observer's value buffer.
+    watched: Vec<f64>,
+    jacobi_threads: bool,
 }
 
 impl Engine {
@@ -381,9 +409,35 @@ impl Engine {
             progress,
             strategy,
             loading_started,
+            mut observer,
+            jacobi_threads,
             ..
         } = setup;
         let n = components.len();
+
+        // The observer's variables, per component: (vr, index in its value buffer).
+        let mut watch: Vec<Vec<(u32, usize)>> = vec![Vec::new(); n];
+        let mut watched_len = 0;
+        if let Some(o) = observer.as_mut() {
+            let descriptions: Vec<(&str, &ModelDescription)> = components
+                .iter()
+                .map(|c| (c.name.as_str(), &*c.fmu.description))
+                .collect();
+            let wanted = o.watch(&descriptions)?;
+            for (i, (ci, vn)) in wanted.iter().enumerate() {
+                let c = &components[*ci];
+                let v = lookup(&c.fmu, &c.name, vn)?;
+                if v.kind.base_type() != BaseType::Real {
+                    bail!(
+                        "component {}: {vn} is {}, the summary watches Real variables only",
+                        c.name,
+                        v.kind.base_type()
+                    );
+                }
+                watch[*ci].push((v.value_reference, i));
+            }
+            watched_len = wanted.len();
+        }
 
         // Resolve connections: slots on the bus for each distinct source output.
         let mut sources: Vec<BTreeMap<(VarKind, u32), (String, usize)>> = vec![BTreeMap::new(); n];
@@ -610,22 +664,13 @@ impl Engine {
             rec_int.vals = vec![0; rec_int.vrs.len()];
             rec_bool.vals = vec![0; rec_bool.vrs.len()];
 
-            let mut yq = Batch::default();
-            let mut yq_key = vec![];
-            for v in &md.model_variables {
-                if v.causality == Causality::Output
-                    && v.kind.base_type() == BaseType::Real
-                    && (v.name == "YQ" || v.name.ends_with(".YQ"))
-                {
-                    yq.vrs.push(v.value_reference);
-                    yq_key.push(match v.name.split_once('.') {
-                        Some((wagon, _)) => format!("{name}.{wagon}"),
-                        None => name.clone(),
-                    });
-                }
+            let mut watch_batch = Batch::default();
+            let mut watch_at = vec![];
+            for &(vr, i) in &watch[ci] {
+                watch_batch.vrs.push(vr);
+                watch_at.push(i);
             }
-            yq.vals = vec![0.0; yq.vrs.len()];
-            let yq_peak = vec![0.0; yq.vrs.len()];
+            watch_batch.vals = vec![0.0; watch_batch.vrs.len()];
 
             let [out_real, out_int, out_bool] = std::mem::take(&mut out_lists[ci]);
             comps.push(Comp {
@@ -646,9 +691,8 @@ impl Engine {
                 rec_int_col,
                 rec_bool,
                 rec_bool_col,
-                yq,
-                yq_peak,
-                yq_key,
+                watch: watch_batch,
+                watch_at,
                 fmu,
             });
         }
@@ -688,7 +732,11 @@ impl Engine {
             init_passes,
             bodies,
             dofs,
+            observer,
+            watched: vec![0.0; watched_len],
+            jacobi_threads,
         };
+        engine.observe(start)?;
         engine.record(start)?;
         engine.init_s = loading_started.elapsed().as_secs_f64();
         Ok(engine)
@@ -704,42 +752,39 @@ impl Engine {
         self.steps
     }
 
+    /// Hands the watched values at `t` to the observer.
+    fn observe(&mut self, t: f64) -> Result<(), CallError> {
+        let mut comps = std::mem::take(&mut self.comps);
+        let r = self.observe_with(&mut comps, t);
+        self.comps = comps;
+        r
+    }
+
     fn record(&mut self, t: f64) -> Result<()> {
-        for c in &mut self.comps {
-            c.record(&mut self.row)?;
+        let mut comps = std::mem::take(&mut self.comps);
+        let r = self.record_with(&mut comps, t);
+        self.comps = comps;
+        r
+    }
+
+    #[inline]
+    fn observe_with(&mut self, comps: &mut dyn Components, t: f64) -> Result<(), CallError> {
+        if let Some(o) = self.observer.as_mut() {
+            let watched = &mut self.watched;
+            comps.each(&mut |c| c.get_watched(watched))?;
+            o.observe(t, watched);
         }
+        Ok(())
+    }
+
+    #[inline]
+    fn record_with(&mut self, comps: &mut dyn Components, t: f64) -> Result<()> {
+        let row = &mut self.row;
+        comps.each(&mut |c| c.record(row))?;
         self.sink
             .as_mut()
             .expect("open sink")
             .push_row(t, &self.row)?;
-        Ok(())
-    }
-
-    /// One communication step from t_k to t_{k+1}.
-    #[inline]
-    fn step(&mut self, k: u64) -> Result<(), CallError> {
-        let t = self.start + k as f64 * self.step;
-        let h = (self.start + (k + 1) as f64 * self.step) - t;
-        match self.order {
-            Order::GaussSeidel => {
-                for c in &mut self.comps {
-                    c.set_inputs(&self.bus)?;
-                    c.set_table_inputs(t)?;
-                    c.inst.do_step(t, h)?;
-                    c.get_outputs(&mut self.bus)?;
-                }
-            }
-            Order::Jacobi => {
-                for c in &mut self.comps {
-                    c.set_inputs(&self.bus)?;
-                    c.set_table_inputs(t)?;
-                    c.inst.do_step(t, h)?;
-                }
-                for c in &mut self.comps {
-                    c.get_outputs(&mut self.bus)?;
-                }
-            }
-        }
         Ok(())
     }
 
@@ -759,18 +804,7 @@ impl Engine {
             Some((done, t_end)) => (done, t_end - self.start),
             None => (self.steps, self.steps as f64 * self.step),
         };
-        let mut peaks: BTreeMap<String, BTreeMap<String, f64>> = BTreeMap::new();
-        for c in &self.comps {
-            for (key, &p) in c.yq_key.iter().zip(&c.yq_peak) {
-                let e = peaks
-                    .entry(key.clone())
-                    .or_default()
-                    .entry("run".to_string())
-                    .or_insert(0.0);
-                *e = e.max(p);
-            }
-        }
-        Ok(Summary {
+        let mut summary = Summary {
             strategy: self.strategy.clone(),
             step: self.step,
             simulated_s: simulated,
@@ -785,8 +819,14 @@ impl Engine {
             steps,
             bodies: self.bodies,
             dofs: self.dofs,
-            peak_yq: if peaks.is_empty() { None } else { Some(peaks) },
-        })
+            force_direction: None,
+            order: None,
+            peak_yq: None,
+        };
+        if let Some(o) = self.observer.as_mut() {
+            o.finish(&mut summary);
+        }
+        Ok(summary)
     }
 
     /// Wall and CPU time of the steps, and `Some((steps completed, end time))` if an FMU
@@ -816,9 +856,35 @@ impl Engine {
     }
 
     fn steps_loop(&mut self, done: &AtomicU64) -> Result<Option<(u64, f64)>> {
+        // The components leave `self` for the loop, so that the threaded Jacobi can lend them
+        // to its workers while the loop keeps the rest of the engine.
+        let mut comps = std::mem::take(&mut self.comps);
+        let r = if self.order == Order::Jacobi && self.jacobi_threads && comps.len() > 1 {
+            threaded_jacobi(self, &mut comps, done)
+        } else {
+            let order = self.order;
+            self.loop_with(
+                &mut Sequential {
+                    comps: &mut comps,
+                    order,
+                },
+                done,
+            )
+        };
+        self.comps = comps;
+        r
+    }
+
+    fn loop_with(
+        &mut self,
+        comps: &mut dyn Components,
+        done: &AtomicU64,
+    ) -> Result<Option<(u64, f64)>> {
         let mut since_output = 0u64;
         for k in 0..self.steps {
-            if let Err(e) = self.step(k) {
+            let t = self.start + k as f64 * self.step;
+            let t_next = self.start + (k + 1) as f64 * self.step;
+            if let Err(e) = comps.step(&mut self.bus, t, t_next - t) {
                 return match e.ended_at {
                     Some(t_end) => {
                         log::warn!(
@@ -827,17 +893,18 @@ impl Engine {
                             e.fmu,
                             num(t_end)
                         );
-                        self.record(t_end)?;
+                        self.observe_with(comps, t_end)?;
+                        self.record_with(comps, t_end)?;
                         Ok(Some((k, t_end)))
                     }
                     None => Err(e.into()),
                 };
             }
+            self.observe_with(comps, t_next)?;
             since_output += 1;
             if since_output == self.output_every {
                 since_output = 0;
-                let t = self.start + (k + 1) as f64 * self.step;
-                self.record(t)?;
+                self.record_with(comps, t_next)?;
             }
             if k & 63 == 63 {
                 done.store(k + 1, Ordering::Relaxed);
@@ -845,6 +912,247 @@ impl Engine {
         }
         Ok(None)
     }
+}
+
+/// The components as the step loop sees them: stepped together, visited one by one.
+trait Components {
+    /// One communication step of every component from `t` to `t + h` (s).
+    fn step(&mut self, bus: &mut Bus, t: f64, h: f64) -> Result<(), CallError>;
+    /// `f` on every component, in order.
+    fn each(
+        &mut self,
+        f: &mut dyn FnMut(&mut Comp) -> Result<(), CallError>,
+    ) -> Result<(), CallError>;
+}
+
+impl Components for Vec<Comp> {
+    /// Gauss-Seidel (not used: the loop goes through [`Sequential`]).
+    fn step(&mut self, bus: &mut Bus, t: f64, h: f64) -> Result<(), CallError> {
+        Sequential {
+            comps: self,
+            order: Order::GaussSeidel,
+        }
+        .step(bus, t, h)
+    }
+
+    fn each(
+        &mut self,
+        f: &mut dyn FnMut(&mut Comp) -> Result<(), CallError>,
+    ) -> Result<(), CallError> {
+        self.iter_mut().try_for_each(f)
+    }
+}
+
+/// Every component on the loop's thread.
+struct Sequential<'a> {
+    comps: &'a mut Vec<Comp>,
+    order: Order,
+}
+
+impl Components for Sequential<'_> {
+    #[inline]
+    fn step(&mut self, bus: &mut Bus, t: f64, h: f64) -> Result<(), CallError> {
+        match self.order {
+            Order::GaussSeidel => {
+                for c in self.comps.iter_mut() {
+                    c.set_inputs(bus)?;
+                    c.set_table_inputs(t)?;
+                    c.inst.do_step(t, h)?;
+                    c.get_outputs(bus)?;
+                }
+            }
+            Order::Jacobi => {
+                for c in self.comps.iter_mut() {
+                    c.set_inputs(bus)?;
+                    c.set_table_inputs(t)?;
+                    c.inst.do_step(t, h)?;
+                }
+                for c in self.comps.iter_mut() {
+                    c.get_outputs(bus)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn each(
+        &mut self,
+        f: &mut dyn FnMut(&mut Comp) -> Result<(), CallError>,
+    ) -> Result<(), CallError> {
+        self.comps.iter_mut().try_for_each(f)
+    }
+}
+
+/// What the loop's thread tells the workers: the step to do (a generation count with its t and
+/// h), or stop; and how many workers are still stepping.
+#[derive(Default)]
+struct GateState {
+    generation: u64,
+    t: f64,
+    h: f64,
+    stop: bool,
+    pending: usize,
+}
+
+/// The meeting point of the loop's thread and the workers (a mutex and two condition
+/// variables: nothing allocates per step, and a stop releases however many workers started).
+#[derive(Default)]
+struct Gate {
+    state: Mutex<GateState>,
+    go: Condvar,
+    finished: Condvar,
+}
+
+impl Gate {
+    /// Starts a step of every worker.
+    fn release(&self, t: f64, h: f64, workers: usize) {
+        let mut s = lock(&self.state);
+        s.generation += 1;
+        s.t = t;
+        s.h = h;
+        s.pending = workers;
+        self.go.notify_all();
+    }
+
+    /// Waits until every worker has done its step.
+    fn wait_finished(&self) {
+        let mut s = lock(&self.state);
+        while s.pending > 0 {
+            s = self.finished.wait(s).unwrap_or_else(|e| e.into_inner());
+        }
+    }
+
+    /// A worker: the next step after `seen`, or `None` to stop.
+    fn next(&self, seen: u64) -> Option<(u64, f64, f64)> {
+        let mut s = lock(&self.state);
+        while s.generation == seen && !s.stop {
+            s = self.go.wait(s).unwrap_or_else(|e| e.into_inner());
+        }
+        (!s.stop).then_some((s.generation, s.t, s.h))
+    }
+
+    /// A worker has done its step.
+    fn done(&self) {
+        let mut s = lock(&self.state);
+        s.pending -= 1;
+        if s.pending == 0 {
+            self.finished.notify_one();
+        }
+    }
+
+    fn stop(&self) {
+        lock(&self.state).stop = true;
+        self.go.notify_all();
+    }
+}
+
+/// Jacobi with component 0 on the loop's thread and every other one on a worker thread of its
+/// own: each step the loop's thread sets every component's inputs from the bus (the outputs at
+/// t), releases the workers, steps component 0, waits for the workers, then reads every
+/// output. Each instance sees the same calls in the same order as under the sequential Jacobi,
+/// so the results are the same bit for bit; a step takes as long as the slowest FMU's.
+struct Threaded<'a, 'c> {
+    head: &'a mut Comp,
+    tail: &'a [Mutex<&'c mut Comp>],
+    results: &'a [Mutex<Option<CallError>>],
+    gate: &'a Gate,
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    // A worker that panicked holding it is reported by the scope; the data stays usable.
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+impl Components for Threaded<'_, '_> {
+    #[inline]
+    fn step(&mut self, bus: &mut Bus, t: f64, h: f64) -> Result<(), CallError> {
+        self.head.set_inputs(bus)?;
+        for c in self.tail {
+            lock(c).set_inputs(bus)?;
+        }
+        self.gate.release(t, h, self.tail.len());
+        let head = self
+            .head
+            .set_table_inputs(t)
+            .and_then(|()| self.head.inst.do_step(t, h));
+        self.gate.wait_finished();
+        // The first failure in component order, as the sequential Jacobi reports it.
+        head?;
+        for r in self.results {
+            if let Some(e) = lock(r).take() {
+                return Err(e);
+            }
+        }
+        self.head.get_outputs(bus)?;
+        for c in self.tail {
+            lock(c).get_outputs(bus)?;
+        }
+        Ok(())
+    }
+
+    fn each(
+        &mut self,
+        f: &mut dyn FnMut(&mut Comp) -> Result<(), CallError>,
+    ) -> Result<(), CallError> {
+        f(self.head)?;
+        for c in self.tail {
+            f(&mut lock(c))?;
+        }
+        Ok(())
+    }
+}
+
+/// The step loop of [`Threaded`]: one worker per component after the first, the loop, then the
+/// workers stopped (on success and on error alike).
+fn threaded_jacobi(
+    engine: &mut Engine,
+    comps: &mut [Comp],
+    done: &AtomicU64,
+) -> Result<Option<(u64, f64)>> {
+    let (head, tail) = comps.split_first_mut().expect("two components or more");
+    let tail: Vec<Mutex<&mut Comp>> = tail.iter_mut().map(Mutex::new).collect();
+    let results: Vec<Mutex<Option<CallError>>> = tail.iter().map(|_| Mutex::new(None)).collect();
+    let gate = Gate::default();
+    std::thread::scope(|scope| {
+        let mut spawn_error = None;
+        for (slot, result) in tail.iter().zip(&results) {
+            let gate = &gate;
+            let spawned = std::thread::Builder::new()
+                .name("jacobi-worker".into())
+                .spawn_scoped(scope, move || {
+                    let mut seen = 0;
+                    while let Some((generation, t, h)) = gate.next(seen) {
+                        seen = generation;
+                        let r = {
+                            let mut c = lock(slot);
+                            c.set_table_inputs(t).and_then(|()| c.inst.do_step(t, h))
+                        };
+                        if let Err(e) = r {
+                            *lock(result) = Some(e);
+                        }
+                        gate.done();
+                    }
+                });
+            if let Err(e) = spawned {
+                spawn_error = Some(e);
+                break;
+            }
+        }
+        let r = match spawn_error {
+            Some(e) => Err(anyhow!("cannot start a Jacobi worker thread: {e}")),
+            None => engine.loop_with(
+                &mut Threaded {
+                    head,
+                    tail: &tail,
+                    results: &results,
+                    gate: &gate,
+                },
+                done,
+            ),
+        };
+        gate.stop();
+        r
+    })
 }
 
 /// The progress thread: a bar on stderr once the run has taken 2 s, updated at 10 Hz, until

@@ -284,7 +284,7 @@ enum Phase {
 }
 
 /// What an instance needs to name its variables in error messages (cold path only).
-pub trait VariableNames {
+pub trait VariableNames: Send + Sync {
     /// The name of the variable of base type `kind` with value reference `vr`.
     fn name_of(&self, kind: VarKind, vr: u32) -> String;
 }
@@ -401,6 +401,12 @@ pub struct Instance {
     _instance_name: CString,
     _library: Arc<Library>,
 }
+
+// SAFETY: an instance is a handle that FMI lets the importer call from any thread, one call at
+// a time (the `&mut self` methods serialize them); our FMUs keep no global state (README, "What
+// the FMI layer guarantees"), so two instances may step on two threads at once (Jacobi). The
+// callbacks and the library it points to live as long as the value and are read-only.
+unsafe impl Send for Instance {}
 
 /// Everything `fmi2Instantiate` needs.
 pub struct InstantiateArgs<'a> {

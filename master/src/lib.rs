@@ -7,7 +7,11 @@
 //! * [`fmu`]: unpacking an `.fmu`, its modelDescription, instantiation.
 //! * [`ssp`]: reading and validating `.ssd` / `.ssp` system descriptions.
 //! * [`system`]: an SSP system as a run setup (connectors checked against the FMUs).
-//! * [`engine`]: initialization (with connected-value propagation) and the step loop.
+//! * [`engine`]: initialization (with connected-value propagation) and the step loop (Jacobi
+//!   on one thread per component); an [`engine::Observer`] sees the outputs at every
+//!   communication point.
+//! * [`railway`]: the railway summary (peak Y/Q per wagon and curve), such an observer.
+//! * [`strategy`]: `railcosim strategy a|b|c|d`, the four strategies on the reference scenario.
 //! * [`input`], [`output`], [`value`], [`info`]: CSV inputs, CSV/JSON outputs, typed values,
 //!   the `info` report.
 
@@ -18,7 +22,9 @@ pub mod fmu;
 pub mod info;
 pub mod input;
 pub mod output;
+pub mod railway;
 pub mod ssp;
+pub mod strategy;
 pub mod system;
 pub mod value;
 pub use model_description::xmltree;

@@ -10,6 +10,8 @@ use clap::{Parser, Subcommand, ValueEnum};
 use master::engine::{Engine, Order, Setup};
 use master::fmu::Fmu;
 use master::input::InputTable;
+use master::railway::RailwaySummary;
+use master::strategy::{ForceDirection, Strategy, StrategyOptions};
 use master::system::{prepare, simulate_columns, RunOptions};
 use master::value::{check_settable, parse_value, split_assignment};
 
@@ -42,6 +44,21 @@ fn parse_level(s: &str) -> Result<log::LevelFilter, String> {
 enum OrderArg {
     GaussSeidel,
     Jacobi,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum StrategyArg {
+    A,
+    B,
+    C,
+    D,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ForceDirectionArg {
+    Tangential,
+    #[value(name = "coupler_line")]
+    CouplerLine,
 }
 
 #[derive(Subcommand)]
@@ -102,6 +119,31 @@ enum Command {
         /// Label for the summary's `strategy` (default: the system's name).
         #[arg(long)]
         strategy: Option<String>,
+    },
+    /// Run one of the four strategies (docs/design.md) on the reference scenario:
+    /// a = TrainLTD, then WagonGroup from its recorded boundary; b, c = WagonGroup with the rest
+    /// of the train inside (single_dof, big_masses); d = the co-simulation strategy_d.ssd.
+    Strategy {
+        #[arg(value_enum)]
+        strategy: StrategyArg,
+        /// Output folder: results.csv and summary.json.
+        #[arg(long)]
+        out: PathBuf,
+        /// Stop time, s.
+        #[arg(long, allow_negative_numbers = true, default_value_t = 260.0)]
+        stop: f64,
+        /// Communication step, s.
+        #[arg(long, allow_negative_numbers = true, default_value_t = 0.001)]
+        step: f64,
+        /// WagonGroup's boundary.force_direction.
+        #[arg(long, value_enum, default_value = "tangential")]
+        force_direction: ForceDirectionArg,
+        /// Ordering of the two FMUs of d (Jacobi: one thread per FMU).
+        #[arg(long, value_enum, default_value = "gauss-seidel")]
+        order: OrderArg,
+        /// Folder with TrainLTD.fmu and WagonGroup.fmu (and strategy_d.ssp, used by d if present).
+        #[arg(long, default_value = "target/fmu")]
+        fmu_dir: PathBuf,
     },
 }
 
@@ -226,6 +268,8 @@ fn run(cli: Cli) -> Result<()> {
                 progress: !cli.no_progress,
                 strategy: name,
                 loading_started,
+                observer: Some(Box::new(RailwaySummary::new())),
+                jacobi_threads: false,
             };
             let s = Engine::initialize(setup)?.run()?;
             if let Some(p) = summary {
@@ -271,6 +315,10 @@ fn run(cli: Cli) -> Result<()> {
                     strategy: strategy.as_deref(),
                 },
             )?;
+            let setup = Setup {
+                observer: Some(Box::new(RailwaySummary::new())),
+                ..setup
+            };
             let engine = Engine::initialize(setup)?;
             log::debug!(
                 "Initialization Mode: connected values agreed after {} passes",
@@ -285,6 +333,51 @@ fn run(cli: Cli) -> Result<()> {
                 s.steps,
                 master::output::num(s.step),
                 order.as_str(),
+                sig(s.wall_s),
+                sig(s.cpu_s),
+                s.rt_factor.map(sig).unwrap_or_else(|| "-".into()),
+                out.display()
+            );
+            Ok(())
+        }
+        Command::Strategy {
+            strategy,
+            out,
+            stop,
+            step,
+            force_direction,
+            order,
+            fmu_dir,
+        } => {
+            let strategy = match strategy {
+                StrategyArg::A => Strategy::A,
+                StrategyArg::B => Strategy::B,
+                StrategyArg::C => Strategy::C,
+                StrategyArg::D => Strategy::D,
+            };
+            let order = match order {
+                OrderArg::GaussSeidel => Order::GaussSeidel,
+                OrderArg::Jacobi => Order::Jacobi,
+            };
+            let s = master::strategy::run(&StrategyOptions {
+                strategy,
+                out_dir: &out,
+                stop,
+                step,
+                force_direction: match force_direction {
+                    ForceDirectionArg::Tangential => ForceDirection::Tangential,
+                    ForceDirectionArg::CouplerLine => ForceDirection::CouplerLine,
+                },
+                order,
+                fmu_dir: &fmu_dir,
+                debug_logging: cli.debug_logging,
+                progress: !cli.no_progress,
+            })?;
+            log::info!(
+                "strategy {}: {} steps of {} s in {} s wall ({} s CPU, {} x real time); wrote {}",
+                s.strategy,
+                s.steps,
+                master::output::num(s.step),
                 sig(s.wall_s),
                 sig(s.cpu_s),
                 s.rt_factor.map(sig).unwrap_or_else(|| "-".into()),

@@ -176,8 +176,16 @@ impl CsvSink {
 /// The run summary (DESIGN.md "Outputs a user looks at"). Absent quantities are `null`.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Summary {
-    /// What ran: the system name (or the FMU's model name), or a label given with `--strategy`.
+    /// What ran: the strategy (`a`..`d`), the system name (or the FMU's model name), or a label
+    /// given with `--strategy`.
     pub strategy: String,
+    /// WagonGroup's `boundary.force_direction` (`tangential`, `coupler_line`), where it applies
+    /// (the strategies); absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub force_direction: Option<String>,
+    /// The ordering (`gauss-seidel`, `jacobi`) where it applies (coupled FMUs); absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub order: Option<String>,
     /// Communication step, s.
     pub step: f64,
     /// Simulated time, s.
@@ -197,9 +205,8 @@ pub struct Summary {
     pub bodies: Option<i64>,
     /// Sum of the `dofs` variables of the FMUs; `null` when no FMU has one.
     pub dofs: Option<i64>,
-    /// Peak |Y/Q| over every communication point, keyed by wagon (`component.wagon[k]`) then
-    /// by curve (`run` = the whole run; the master knows no route); `null` when no FMU has a
-    /// `.YQ` output.
+    /// Filled by an observer (the railway summary, [`crate::railway`]): peak Y/Q per wagon
+    /// and curve; `null` for runs without wagons.
     pub peak_yq: Option<BTreeMap<String, BTreeMap<String, f64>>>,
 }
 

@@ -93,6 +93,15 @@ pub fn default_output_interval(step: f64) -> f64 {
 pub fn prepare(system: &Path, o: &RunOptions<'_>) -> Result<Setup> {
     let loading_started = Instant::now();
     let sys = SystemDescription::open(system).map_err(|e| anyhow!(e))?;
+    prepare_system(sys, o, loading_started)
+}
+
+/// [`prepare`] for a system already read (e.g. one whose component paths were redirected).
+pub fn prepare_system(
+    sys: SystemDescription,
+    o: &RunOptions<'_>,
+    loading_started: Instant,
+) -> Result<Setup> {
     let shown = sys.file.display().to_string();
     let mut components = Vec::with_capacity(sys.components.len());
     for c in &sys.components {
@@ -194,6 +203,8 @@ pub fn prepare(system: &Path, o: &RunOptions<'_>) -> Result<Setup> {
             .map(str::to_string)
             .unwrap_or_else(|| sys.name.clone()),
         loading_started,
+        observer: None,
+        jacobi_threads: true,
     })
 }
 

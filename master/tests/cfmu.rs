@@ -20,7 +20,7 @@ fn info_lists_capabilities_and_variables() {
         k.contains("parameter") && k.contains("fixed") && k.contains("1/s") && k.contains("Real"),
         "{k}"
     );
-    assert!(out.contains("variables (22)"));
+    assert!(out.contains("variables (25)"));
 }
 
 #[test]
@@ -56,7 +56,10 @@ fn simulate_matches_the_exact_solution() {
             "time",
             "x_positive",
             "z",
-            "wagon[7].axle[1].right.YQ"
+            "wagon[7].axle[1].right.YQ",
+            "wagon[7].axle[1].curvature",
+            "wagon[7].axle[1].left.YQ2m",
+            "wagon[7].axle[1].right.YQ2m"
         ]
     );
     assert_eq!(rows.len(), 11, "start row + one per 0.1 s");
@@ -297,22 +300,41 @@ fn direct_feedthrough_chain_lags_zero_steps_gauss_seidel_one_step_jacobi() {
         (Some(6), Some(14)),
         "{summary}"
     );
-    // The peak |Y/Q| per wagon equals the largest value at the communication points (all of
-    // them are rows here: output interval = step).
-    for comp in ["A", "B"] {
-        let yq = column(&h, &gs, &format!("{comp}.wagon[7].axle[1].right.YQ"));
-        let peak = yq.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        assert!(peak > 0.1, "{comp}: {peak}");
-        let got = summary["peak_yq"][format!("{comp}.wagon[7]")]["run"]
-            .as_f64()
-            .unwrap();
+    // The railway summary sees every communication point (all of them are rows here: output
+    // interval = step). CStepper's wagon 7: leading-wheelset curvature u - 0.5, left YQ2m
+    // x (1 - x), right YQ2m u. A (u = 0): one right-hand curve, outer = left wheel. B (u = A.x,
+    // from 1 down through 0.5 at t = ln 2): a left-hand curve (outer = right, peak = max u), then
+    // a right-hand one (outer = left). Computed here from the written columns.
+    let col = |c: &str, v: &str| column(&h, &gs, &format!("{c}.wagon[7].axle[1].{v}"));
+    let peak = |k: &[f64], yq: &[f64], positive: bool| {
+        k.iter()
+            .zip(yq)
+            .filter(|(k, _)| if positive { **k > 0.0 } else { **k < 0.0 })
+            .fold(f64::NEG_INFINITY, |m, (_, v)| m.max(*v))
+    };
+    let (ka, la) = (col("A", "curvature"), col("A", "left.YQ2m"));
+    let (kb, lb, rb) = (
+        col("B", "curvature"),
+        col("B", "left.YQ2m"),
+        col("B", "right.YQ2m"),
+    );
+    assert!(kb[0] > 0.0 && *kb.last().unwrap() < 0.0, "{kb:?}");
+    let expected = [
+        ("A.wagon7", "curve1", peak(&ka, &la, false)),
+        ("B.wagon7", "curve1", peak(&kb, &rb, true)),
+        ("B.wagon7", "curve2", peak(&kb, &lb, false)),
+    ];
+    for (wagon, curve, want) in expected {
+        let got = summary["peak_yq"][wagon][curve].as_f64().unwrap();
         // 2e-16 relative: serde_json's default float parser (reading the file back here) may be
         // one ulp off; the file holds the shortest round-trip text.
         assert!(
-            (got - peak).abs() <= 2e-16 * peak,
-            "{comp}: {got} vs {peak}"
+            (got - want).abs() <= 2e-16 * want.abs(),
+            "{wagon} {curve}: {got} vs {want} ({summary})"
         );
     }
+    assert_eq!(summary["peak_yq"]["A.wagon7"].as_object().unwrap().len(), 1);
+    assert_eq!(summary["peak_yq"]["B.wagon7"].as_object().unwrap().len(), 2);
     assert!(summary["wall_s"].as_f64().unwrap() >= 0.0 && summary["rt_factor"].as_f64().is_some());
 }
 

@@ -5,8 +5,9 @@
  * end reaches fail_at (>= 0) returns fmi2Error after logging why; z = u / 2 + 1 (direct feedthrough,
  * for the Initialization Mode loop test); setting k <= 0 returns fmi2Warning (the value is kept);
  * wagon[7].axle[1].right.YQ = x (1 - x) and the calculated parameters bodies = 3, dofs = 7 feed
- * the run summary. end_at (>= 0) ends the simulation there: the doStep reaching it advances x to
- * end_at and returns fmi2Discard with fmi2Terminated true and fmi2LastSuccessfulTime = end_at;
+ * the run summary, as do wagon[7].axle[1].curvature = u - 0.5, .left.YQ2m = x (1 - x) and
+ * .right.YQ2m = u (the railway summary's curve windows and outer wheels). end_at (>= 0) ends
+ * the simulation there: the doStep reaching it advances x to end_at and returns fmi2Discard with fmi2Terminated true and fmi2LastSuccessfulTime = end_at;
  * discard_at (>= 0) returns fmi2Discard without ending (fmi2Terminated false); fail_at = 0 makes
  * fmi2EnterInitializationMode fail; odd_logs = 1 makes fmi2EnterInitializationMode log with NULL
  * pointers, out-of-range statuses, a non-UTF-8 message and printf arguments. fmi2Terminate in
@@ -112,6 +113,9 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
         case 13: v[i] = m->time; break;
         case 15: v[i] = m->u / 2 + 1; break;
         case 16: v[i] = m->x * (1 - m->x); break;
+        case 25: v[i] = m->u - 0.5; break;
+        case 26: v[i] = m->x * (1 - m->x); break;
+        case 27: v[i] = m->u; break;
         case 19: v[i] = m->end_at; break;
         case 20: v[i] = m->discard_at; break;
         case 22: v[i] = m->k; break;

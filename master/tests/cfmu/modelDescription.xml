@@ -35,6 +35,9 @@
     <ScalarVariable name="rate" valueReference="22" causality="calculatedParameter" variability="tunable"><Real/></ScalarVariable>
     <ScalarVariable name="setup.tolerance" valueReference="23" causality="calculatedParameter" variability="fixed"><Real/></ScalarVariable>
     <ScalarVariable name="setup.stop" valueReference="24" causality="calculatedParameter" variability="fixed"><Real/></ScalarVariable>
+    <ScalarVariable name="wagon[7].axle[1].curvature" valueReference="25" causality="output" variability="continuous"><Real/></ScalarVariable>
+    <ScalarVariable name="wagon[7].axle[1].left.YQ2m" valueReference="26" causality="output" variability="continuous"><Real/></ScalarVariable>
+    <ScalarVariable name="wagon[7].axle[1].right.YQ2m" valueReference="27" causality="output" variability="continuous"><Real/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -56,6 +59,9 @@
       <Unknown index="14" dependencies="2"/>
       <Unknown index="15" dependencies=""/>
       <Unknown index="16" dependencies=""/>
+      <Unknown index="23" dependencies="3"/>
+      <Unknown index="24" dependencies=""/>
+      <Unknown index="25" dependencies="3"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>
