@@ -1,0 +1,119 @@
+//! Jacobi on one thread per FMU gives the sequential Jacobi's results bit for bit: on the C
+//! test FMU chain, and on strategy d (TrainLTD + WagonGroup, the packed FMUs of
+//! `target/fmu`, which `tools/test` packs before the Rust tests).
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use master::engine::{Engine, Order};
+use master::railway::RailwaySummary;
+use master::ssp::SystemDescription;
+use master::strategy::{result_columns, strategy_d_system};
+use master::system::{prepare_system, RunOptions};
+
+/// Runs `sys` under Jacobi (threaded or not) into `out`; returns results.csv's text and the
+/// summary's peak_yq.
+fn jacobi(
+    sys: SystemDescription,
+    out: &Path,
+    stop: f64,
+    step: f64,
+    outputs: Option<&[String]>,
+    threads: bool,
+) -> (String, String) {
+    let mut setup = prepare_system(
+        sys,
+        &RunOptions {
+            stop,
+            step,
+            out_dir: out,
+            order: Order::Jacobi,
+            starts: &[],
+            output_interval: Some(step),
+            outputs,
+            debug_logging: false,
+            progress: false,
+            strategy: None,
+        },
+        Instant::now(),
+    )
+    .unwrap();
+    setup.jacobi_threads = threads;
+    setup.observer = Some(Box::new(RailwaySummary::new()));
+    let summary = Engine::initialize(setup).unwrap().run().unwrap();
+    (
+        std::fs::read_to_string(out.join("results.csv")).unwrap(),
+        serde_json::to_string(&summary.peak_yq).unwrap(),
+    )
+}
+
+#[test]
+fn threaded_jacobi_equals_sequential_on_the_c_chain() {
+    let dir = tempfile::tempdir().unwrap();
+    common::build_cstepper(dir.path(), common::Variant::Good);
+    let ssd = dir.path().join("chain.ssd");
+    std::fs::write(&ssd, common::chain_ssd("CStepper.fmu", 1.0, 3.0)).unwrap();
+    let open = || SystemDescription::open(&ssd).unwrap();
+    let seq = jacobi(open(), &dir.path().join("seq"), 1.0, 0.01, None, false);
+    let thr = jacobi(open(), &dir.path().join("thr"), 1.0, 0.01, None, true);
+    assert_eq!(seq.0.lines().count(), 102, "header + 101 rows");
+    // The one-step lag of Jacobi is there in both (B.u(t_k) = A.x(t_(k-1))): the files are
+    // not trivially equal.
+    assert_eq!(seq.0, thr.0, "results.csv differ");
+    assert_eq!(seq.1, thr.1, "peak_yq differ");
+}
+
+fn fmu_dir() -> PathBuf {
+    let d = std::env::var_os("FMU_DIR").map(PathBuf::from).unwrap_or_else(|| {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("..")
+            .join("target")
+            .join("fmu")
+    });
+    for f in ["TrainLTD.fmu", "WagonGroup.fmu"] {
+        assert!(
+            d.join(f).is_file(),
+            "{} is missing: pack the FMUs first (`cargo run --release -p tools -- package`; tools/test does)",
+            d.join(f).display()
+        );
+    }
+    d
+}
+
+#[test]
+fn threaded_jacobi_equals_sequential_on_strategy_d() {
+    let fmus = fmu_dir();
+    let dir = tempfile::tempdir().unwrap();
+    let md = master::fmu::Fmu::open(&fmus.join("WagonGroup.fmu"))
+        .unwrap()
+        .description
+        .clone();
+    let outputs: Vec<String> = result_columns(&md)
+        .unwrap()
+        .into_iter()
+        .map(|n| format!("wagons.{n}"))
+        .chain(["train.group.front.force".to_string()])
+        .collect();
+    // 0.1 s at 1 ms: 100 communication steps, every one a row; the boundary forces and the
+    // wheel forces move from the first step on (the train's notch schedule starts at t = 0).
+    let run = |name: &str, threads: bool| {
+        jacobi(
+            strategy_d_system(&fmus).unwrap(),
+            &dir.path().join(name),
+            0.1,
+            0.001,
+            Some(&outputs),
+            threads,
+        )
+    };
+    let seq = run("seq", false);
+    let thr = run("thr", true);
+    assert_eq!(seq.0.lines().count(), 102, "header + 101 rows");
+    let rows: Vec<&str> = seq.0.lines().collect();
+    let values = |row: &str| row.split_once(',').unwrap().1.to_string();
+    assert_ne!(values(rows[2]), values(rows[101]), "the state moves");
+    assert_eq!(seq.0, thr.0, "results.csv differ");
+    assert_eq!(seq.1, thr.1, "peak_yq differ");
+}
