@@ -1,0 +1,129 @@
+"""`railcosim strategy a|b|c|d` on the packed FMUs (target/fmu).
+
+* a and d write the same columns, named as the WagonGroup variables, at 0.01 s, and the summary
+  schema of the design (strategy, force_direction, order for d, peak_yq per wagon and curve);
+* strategy a through railcosim and through fmpy (`simulate_fmu` with the recorded boundary table
+  as `input`, `output_interval` = the step) agree bit for bit: the table has a row at every
+  communication point;
+* b (rest_of_train = single_dof, not offered by this WagonGroup) is refused with the FMU's
+  message naming rest_of_train, not a crash.
+"""
+import json
+import subprocess
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+from fmpy.util import read_csv
+
+from test_master import assert_bitwise_equal, read_master_csv, run_master
+
+STOP = 2.0
+STEP = 0.001
+WAGONS = [117, 118, 119, 120]
+
+
+@pytest.fixture(scope="module")
+def fmus(fmu_dir, railcosim):
+    for f in ("TrainLTD.fmu", "WagonGroup.fmu"):
+        assert (fmu_dir / f).is_file(), f"{fmu_dir / f} not packed (tools/test packs it first)"
+    assert railcosim.is_file(), f"{railcosim} not built"
+    return fmu_dir
+
+
+def strategy(railcosim, fmu_dir, which, out, *extra, check=True):
+    return run_master(railcosim, "strategy", which, "--stop", STOP, "--step", STEP, "--out", out,
+                      "--fmu-dir", fmu_dir, *extra, check=check)
+
+
+@pytest.fixture(scope="module")
+def run_a(railcosim, fmus, tmp_path_factory):
+    out = tmp_path_factory.mktemp("a")
+    strategy(railcosim, fmus, "a", out)
+    return out
+
+
+@pytest.fixture(scope="module")
+def run_d(railcosim, fmus, tmp_path_factory):
+    out = tmp_path_factory.mktemp("d")
+    strategy(railcosim, fmus, "d", out, "--force-direction", "coupler_line")
+    return out
+
+
+def expected_columns():
+    cols = ["time", "front.s", "front.v", "rear.s", "rear.v"]
+    cols += [f"wagon[{k}].s" for k in reversed(WAGONS)]
+    cols += ["boundary.front.force", "boundary.rear.force"]
+    cols += [f"coupler[{k}].force" for k in (117, 118, 119)]
+    return cols
+
+
+def test_strategy_a_writes_the_wagon_group_columns_at_10_ms(run_a):
+    header, data = read_master_csv(run_a / "results.csv")
+    # The families the task names, each complete: 32 wheels x (Y, Q, YQ2m), 4 leading wheelsets
+    # x (y, yaw), 16 wheelsets' curvature.
+    names = set(header)
+    assert len(header) == len(names), "a column twice"
+    for w in WAGONS:
+        assert f"wagon[{w}].s" in names
+        assert f"wagon[{w}].axle[1].y" in names and f"wagon[{w}].axle[1].yaw" in names
+        assert f"wagon[{w}].axle[2].y" not in names, "only the leading wheelsets' y"
+        for j in range(1, 5):
+            assert f"wagon[{w}].axle[{j}].curvature" in names
+            for side in ("left", "right"):
+                for f in ("Y", "Q", "YQ2m"):
+                    assert f"wagon[{w}].axle[{j}].{side}.{f}" in names
+                assert f"wagon[{w}].axle[{j}].{side}.YQ" not in names
+    assert len(header) == 1 + 4 + 4 + 2 + 3 + 32 * 3 + 4 * 2 + 16
+    for c in expected_columns():
+        assert c in names, c
+    # 0.01 s = 10 steps: 201 rows over 2 s, the times exact multiples.
+    assert data.shape[0] == 201
+    assert np.array_equal(data[:, 0], np.arange(201) * 10 * STEP)
+    # The wheels carry the wagon: every Q near 130 t g / 8 = 159 kN (10 % band: 2 s of running).
+    q = data[:, [i for i, n in enumerate(header) if n.endswith(".Q")]]
+    assert q.shape[1] == 32 and np.all(np.abs(q / (130e3 * 9.81 / 8) - 1) < 0.1)
+
+
+def test_summary_schema(run_a, run_d):
+    a = json.loads((run_a / "summary.json").read_text())
+    d = json.loads((run_d / "summary.json").read_text())
+    for s in (a, d):
+        for key in ("step", "simulated_s", "init_s", "wall_s", "cpu_s", "rt_factor", "steps", "bodies", "dofs"):
+            assert key in s, key
+        assert s["step"] == STEP and s["steps"] == 2000 and s["simulated_s"] == STOP
+        assert (s["bodies"], s["dofs"]) == (44, 248)
+        # Every wagon, by curve; the first 2 s run on the straight (the first curve starts after
+        # about 11 s), so no curve yet.
+        assert sorted(s["peak_yq"]) == [f"wagon{w}" for w in WAGONS]
+        assert all(v == {} for v in s["peak_yq"].values())
+    assert (a["strategy"], a["force_direction"]) == ("a", "tangential") and "order" not in a
+    assert (d["strategy"], d["force_direction"], d["order"]) == ("d", "coupler_line", "gauss-seidel")
+
+
+def test_a_and_d_write_the_same_columns(run_a, run_d):
+    ha, da = read_master_csv(run_a / "results.csv")
+    hd, dd = read_master_csv(run_d / "results.csv")
+    assert ha == hd and da.shape == dd.shape
+    # The same scenario: the group starts at the same place and speed, and both move on.
+    i = ha.index("front.s")
+    assert da[0, i] == dd[0, i] and da[-1, i] > da[0, i] + 30
+
+
+def test_strategy_a_equals_fmpy_bit_for_bit(run_a, fmus):
+    header, data = read_master_csv(run_a / "results.csv")
+    table = read_csv(str(run_a / "boundary_inputs.csv"))
+    assert table.dtype.names == ("time", "front.force", "rear.force", "front.neighbour.s",
+                                 "rear.neighbour.s", "front.neighbour.y", "rear.neighbour.y")
+    assert len(table) == 2001, "a row at every communication point"
+    result = simulate_fmu(str(fmus / "WagonGroup.fmu"), stop_time=STOP, output_interval=STEP,
+                          input=table, output=header[1:])
+    # railcosim writes every 10th communication point.
+    assert_bitwise_equal(header, data, result[::10])
+
+
+def test_strategy_b_is_refused_naming_rest_of_train(railcosim, fmus, tmp_path):
+    r = strategy(railcosim, fmus, "b", tmp_path / "b", check=False)
+    assert r.returncode == 1
+    assert "rest_of_train" in r.stderr and "single_dof" in r.stderr, r.stderr
+    assert "panic" not in r.stderr
