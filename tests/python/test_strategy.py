@@ -6,10 +6,11 @@
   as `input`, `output_interval` = the step) agree bit for bit: the table has a row at every
   communication point;
 * b (rest_of_train = single_dof, not offered by this WagonGroup) is refused with the FMU's
-  message naming rest_of_train, not a crash.
+  message naming rest_of_train, not a crash;
+* the packer's target/fmu/strategy_d.ssp runs as the loose master/systems/strategy_d.ssd.
 """
 import json
-import subprocess
+import pathlib
 
 import numpy as np
 import pytest
@@ -18,6 +19,7 @@ from fmpy.util import read_csv
 
 from test_master import assert_bitwise_equal, read_master_csv, run_master
 
+ROOT = pathlib.Path(__file__).resolve().parents[2]
 STOP = 2.0
 STEP = 0.001
 WAGONS = [117, 118, 119, 120]
@@ -127,3 +129,18 @@ def test_strategy_b_is_refused_naming_rest_of_train(railcosim, fmus, tmp_path):
     assert r.returncode == 1
     assert "rest_of_train" in r.stderr and "single_dof" in r.stderr, r.stderr
     assert "panic" not in r.stderr
+
+
+def test_packed_strategy_d_ssp_runs_as_the_loose_ssd(railcosim, fmus, tmp_path):
+    # The packer's archive (SystemStructure.ssd + resources/TrainLTD.fmu, WagonGroup.fmu) and the
+    # loose master/systems/strategy_d.ssd (sources ../../target/fmu/*.fmu) are the same system.
+    ssp = fmus / "strategy_d.ssp"
+    assert ssp.is_file(), f"{ssp} not packed (cargo run --release -p tools -- package packs it)"
+    loose = ROOT / "master" / "systems" / "strategy_d.ssd"
+    outs = []
+    for name, system in (("ssp", ssp), ("ssd", loose)):
+        out = tmp_path / name
+        run_master(railcosim, "run", system, "--stop", 0.05, "--step", STEP, "--out", out)
+        outs.append((out / "results.csv").read_bytes())
+    assert outs[0].count(b"\n") == 1 + 6, "header + rows at 0, 0.01, ..., 0.05 s"
+    assert outs[0] == outs[1]

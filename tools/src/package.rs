@@ -1,5 +1,6 @@
 //! `package`: build the thin FMU crates (release) and pack `target/fmu/<id>.fmu` (product FMUs)
-//! and `target/fmu-test/<id>.fmu` (test FMUs).
+//! and `target/fmu-test/<id>.fmu` (test FMUs); with both product FMUs packed, also the SSP
+//! archive `target/fmu/strategy_d.ssp` of `master/systems/strategy_d.ssd` ([`pack_strategy_d`]).
 //!
 //! An FMU is a zip with forward-slash paths: `modelDescription.xml` (written from the model's own
 //! variable table, so its GUID is the one the library computes), `binaries/linux64/<id>.so`,
@@ -304,6 +305,66 @@ pub fn run(args: Args) -> Result<()> {
                 .join(", ")
         );
     }
+    let fmu_dir = target.join("fmu");
+    let ssp = fmu_dir.join(STRATEGY_D_SSP);
+    let both = STRATEGY_D_FMUS
+        .iter()
+        .all(|id| specs.iter().any(|s| s.identifier == *id));
+    if both {
+        pack_strategy_d(&root.join(STRATEGY_D_SSD), &fmu_dir, &ssp)?;
+        println!(
+            "packed {} (strategy_d.ssd with {})",
+            ssp.display(),
+            STRATEGY_D_FMUS.join(".fmu, ") + ".fmu"
+        );
+    } else if ssp.exists() {
+        // It would hold an FMU older than the one just packed.
+        fs::remove_file(&ssp).with_context(|| format!("removing {}", ssp.display()))?;
+        println!(
+            "removed {} (--only packed one of its FMUs; pack both to rebuild it)",
+            ssp.display()
+        );
+    }
+    Ok(())
+}
+
+/// The strategy-d system and where the packer writes it as an archive.
+const STRATEGY_D_SSD: &str = "master/systems/strategy_d.ssd";
+const STRATEGY_D_SSP: &str = "strategy_d.ssp";
+const STRATEGY_D_FMUS: [&str; 2] = ["TrainLTD", "WagonGroup"];
+/// Where the loose .ssd finds the FMUs, and where the archive holds them.
+const LOOSE_SOURCE: &str = "source=\"../../target/fmu/";
+const PACKED_SOURCE: &str = "source=\"resources/";
+
+/// Writes `ssp`: an SSP 1.0 archive with `SystemStructure.ssd` (the .ssd with its component
+/// sources pointing into the archive) and the packed FMUs of `fmu_dir` under `resources/`.
+fn pack_strategy_d(ssd: &Path, fmu_dir: &Path, ssp: &Path) -> Result<()> {
+    let text = fs::read_to_string(ssd).with_context(|| format!("reading {}", ssd.display()))?;
+    let sources = text.matches(LOOSE_SOURCE).count();
+    if sources != STRATEGY_D_FMUS.len() {
+        bail!(
+            "{}: expected {} component sources starting with {LOOSE_SOURCE}..., found {sources}",
+            ssd.display(),
+            STRATEGY_D_FMUS.len()
+        );
+    }
+    let packed = text.replace(LOOSE_SOURCE, PACKED_SOURCE);
+    let file = fs::File::create(ssp).with_context(|| format!("creating {}", ssp.display()))?;
+    let mut zip = zip::ZipWriter::new(file);
+    let opts = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
+    zip.start_file("SystemStructure.ssd", opts)?;
+    zip.write_all(packed.as_bytes())?;
+    zip.add_directory("resources/", opts)?;
+    for id in STRATEGY_D_FMUS {
+        let fmu = fmu_dir.join(format!("{id}.fmu"));
+        // An FMU is already compressed: stored as it is.
+        zip.start_file(
+            format!("resources/{id}.fmu"),
+            SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored),
+        )?;
+        zip.write_all(&fs::read(&fmu).with_context(|| format!("reading {}", fmu.display()))?)?;
+    }
+    zip.finish()?;
     Ok(())
 }
 
