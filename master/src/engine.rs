@@ -984,12 +984,14 @@ impl Components for Sequential<'_> {
 }
 
 /// What the loop's thread tells the workers: the step to do (a generation count with its t and
-/// h), or stop; and how many workers are still stepping.
+/// h, and which component the loop's thread steps itself), or stop; and how many workers are
+/// still stepping.
 #[derive(Default)]
 struct GateState {
     generation: u64,
     t: f64,
     h: f64,
+    main: usize,
     stop: bool,
     pending: usize,
 }
@@ -1003,13 +1005,17 @@ struct Gate {
     finished: Condvar,
 }
 
+/// A step of the workers: its generation, t and h (s), the component of the loop's thread.
+type WorkerStep = (u64, f64, f64, usize);
+
 impl Gate {
     /// Starts a step of every worker.
-    fn release(&self, t: f64, h: f64, workers: usize) {
+    fn release(&self, t: f64, h: f64, main: usize, workers: usize) {
         let mut s = lock(&self.state);
         s.generation += 1;
         s.t = t;
         s.h = h;
+        s.main = main;
         s.pending = workers;
         self.go.notify_all();
     }
@@ -1022,13 +1028,13 @@ impl Gate {
         }
     }
 
-    /// A worker: the next step after `seen`, or `None` to stop.
-    fn next(&self, seen: u64) -> Option<(u64, f64, f64)> {
+    /// A worker: the next step after generation `seen`, or `None` to stop.
+    fn next(&self, seen: u64) -> Option<WorkerStep> {
         let mut s = lock(&self.state);
         while s.generation == seen && !s.stop {
             s = self.go.wait(s).unwrap_or_else(|e| e.into_inner());
         }
-        (!s.stop).then_some((s.generation, s.t, s.h))
+        (!s.stop).then_some((s.generation, s.t, s.h, s.main))
     }
 
     /// A worker has done its step.
@@ -1046,14 +1052,35 @@ impl Gate {
     }
 }
 
-/// Jacobi with component 0 on the loop's thread and every other one on a worker thread of its
+/// Worker `w` steps every component but the loop thread's `main`, in order.
+#[inline]
+fn worker_component(w: usize, main: usize) -> usize {
+    if w < main {
+        w
+    } else {
+        w + 1
+    }
+}
+
+/// Steps done on the loop's thread alone at the start of a threaded Jacobi run, timing each
+/// component's `fmi2DoStep`: the slowest then stays on the loop's thread, so that the others'
+/// workers wake up while it works and the loop's thread seldom waits for them.
+const WARM_UP_STEPS: u32 = 16;
+
+/// Jacobi with one component on the loop's thread and every other on a worker thread of its
 /// own: each step the loop's thread sets every component's inputs from the bus (the outputs at
-/// t), releases the workers, steps component 0, waits for the workers, then reads every
+/// t), releases the workers, steps its component, waits for the workers, then reads every
 /// output. Each instance sees the same calls in the same order as under the sequential Jacobi,
-/// so the results are the same bit for bit; a step takes as long as the slowest FMU's.
+/// so the results are the same bit for bit whichever thread steps it; a step takes as long as
+/// the slowest FMU's plus the threads' meeting.
 struct Threaded<'a, 'c> {
-    head: &'a mut Comp,
-    tail: &'a [Mutex<&'c mut Comp>],
+    slots: &'a [Mutex<&'c mut Comp>],
+    /// The component the loop's thread steps (chosen after the warm-up).
+    main: usize,
+    warm_up: u32,
+    /// Seconds each component's `fmi2DoStep` took during the warm-up.
+    spent: &'a mut [f64],
+    /// Per worker: the failure of its last step.
     results: &'a [Mutex<Option<CallError>>],
     gate: &'a Gate,
 }
@@ -1063,28 +1090,60 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
+impl Threaded<'_, '_> {
+    /// A warm-up step: every component on the loop's thread, timed.
+    fn warm_up_step(&mut self, t: f64, h: f64) -> Result<(), CallError> {
+        for (slot, spent) in self.slots.iter().zip(self.spent.iter_mut()) {
+            let mut c = lock(slot);
+            c.set_table_inputs(t)?;
+            let started = Instant::now();
+            c.inst.do_step(t, h)?;
+            *spent += started.elapsed().as_secs_f64();
+        }
+        self.warm_up -= 1;
+        if self.warm_up == 0 {
+            self.main = self
+                .spent
+                .iter()
+                .enumerate()
+                .max_by(|a, b| a.1.total_cmp(b.1))
+                .map_or(0, |(i, _)| i);
+        }
+        Ok(())
+    }
+}
+
 impl Components for Threaded<'_, '_> {
     #[inline]
     fn step(&mut self, bus: &mut Bus, t: f64, h: f64) -> Result<(), CallError> {
-        self.head.set_inputs(bus)?;
-        for c in self.tail {
+        for c in self.slots {
             lock(c).set_inputs(bus)?;
         }
-        self.gate.release(t, h, self.tail.len());
-        let head = self
-            .head
-            .set_table_inputs(t)
-            .and_then(|()| self.head.inst.do_step(t, h));
-        self.gate.wait_finished();
-        // The first failure in component order, as the sequential Jacobi reports it.
-        head?;
-        for r in self.results {
-            if let Some(e) = lock(r).take() {
-                return Err(e);
+        if self.warm_up > 0 {
+            self.warm_up_step(t, h)?;
+        } else {
+            let workers = self.slots.len() - 1;
+            self.gate.release(t, h, self.main, workers);
+            let mut main = Some({
+                let mut c = lock(&self.slots[self.main]);
+                c.set_table_inputs(t).and_then(|()| c.inst.do_step(t, h))
+            });
+            self.gate.wait_finished();
+            // The first failure in component order, as the sequential Jacobi reports it.
+            for i in 0..self.slots.len() {
+                if i == self.main {
+                    if let Some(Err(e)) = main.take() {
+                        return Err(e);
+                    }
+                } else {
+                    let w = if i < self.main { i } else { i - 1 };
+                    if let Some(e) = lock(&self.results[w]).take() {
+                        return Err(e);
+                    }
+                }
             }
         }
-        self.head.get_outputs(bus)?;
-        for c in self.tail {
+        for c in self.slots {
             lock(c).get_outputs(bus)?;
         }
         Ok(())
@@ -1094,37 +1153,37 @@ impl Components for Threaded<'_, '_> {
         &mut self,
         f: &mut dyn FnMut(&mut Comp) -> Result<(), CallError>,
     ) -> Result<(), CallError> {
-        f(self.head)?;
-        for c in self.tail {
+        for c in self.slots {
             f(&mut lock(c))?;
         }
         Ok(())
     }
 }
 
-/// The step loop of [`Threaded`]: one worker per component after the first, the loop, then the
-/// workers stopped (on success and on error alike).
+/// The step loop of [`Threaded`]: one worker per component but one, the loop, then the workers
+/// stopped (on success and on error alike).
 fn threaded_jacobi(
     engine: &mut Engine,
     comps: &mut [Comp],
     done: &AtomicU64,
 ) -> Result<Option<(u64, f64)>> {
-    let (head, tail) = comps.split_first_mut().expect("two components or more");
-    let tail: Vec<Mutex<&mut Comp>> = tail.iter_mut().map(Mutex::new).collect();
-    let results: Vec<Mutex<Option<CallError>>> = tail.iter().map(|_| Mutex::new(None)).collect();
+    let slots: Vec<Mutex<&mut Comp>> = comps.iter_mut().map(Mutex::new).collect();
+    let workers = slots.len() - 1;
+    let results: Vec<Mutex<Option<CallError>>> = (0..workers).map(|_| Mutex::new(None)).collect();
+    let mut spent = vec![0.0; slots.len()];
     let gate = Gate::default();
     std::thread::scope(|scope| {
         let mut spawn_error = None;
-        for (slot, result) in tail.iter().zip(&results) {
-            let gate = &gate;
+        for (w, result) in results.iter().enumerate() {
+            let (gate, slots) = (&gate, &slots);
             let spawned = std::thread::Builder::new()
                 .name("jacobi-worker".into())
                 .spawn_scoped(scope, move || {
                     let mut seen = 0;
-                    while let Some((generation, t, h)) = gate.next(seen) {
+                    while let Some((generation, t, h, main)) = gate.next(seen) {
                         seen = generation;
                         let r = {
-                            let mut c = lock(slot);
+                            let mut c = lock(&slots[worker_component(w, main)]);
                             c.set_table_inputs(t).and_then(|()| c.inst.do_step(t, h))
                         };
                         if let Err(e) = r {
@@ -1142,8 +1201,10 @@ fn threaded_jacobi(
             Some(e) => Err(anyhow!("cannot start a Jacobi worker thread: {e}")),
             None => engine.loop_with(
                 &mut Threaded {
-                    head,
-                    tail: &tail,
+                    slots: &slots,
+                    main: 0,
+                    warm_up: WARM_UP_STEPS,
+                    spent: &mut spent,
                     results: &results,
                     gate: &gate,
                 },
