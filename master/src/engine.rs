@@ -180,11 +180,50 @@ struct Bus {
     boolean: Vec<i32>,
 }
 
+/// One value per base type the engine exchanges (Enumeration travels as Integer; String
+/// variables are never exchanged nor recorded, which `initialize` checks first).
+#[derive(Default, Clone)]
+struct PerKind<T> {
+    real: T,
+    int: T,
+    boolean: T,
+}
+
+impl<T> PerKind<T> {
+    const KINDS: [VarKind; 3] = [VarKind::Real, VarKind::Integer, VarKind::Boolean];
+
+    fn get(&self, kind: VarKind) -> &T {
+        match kind {
+            VarKind::Real => &self.real,
+            VarKind::Integer => &self.int,
+            VarKind::Boolean => &self.boolean,
+            VarKind::String => unreachable!("String variables are refused before"),
+        }
+    }
+
+    fn get_mut(&mut self, kind: VarKind) -> &mut T {
+        match kind {
+            VarKind::Real => &mut self.real,
+            VarKind::Integer => &mut self.int,
+            VarKind::Boolean => &mut self.boolean,
+            VarKind::String => unreachable!("String variables are refused before"),
+        }
+    }
+}
+
 /// A batch of variables of one kind read from or written to one FMU.
 #[derive(Default)]
 struct Batch<T> {
     vrs: Vec<u32>,
     vals: Vec<T>,
+}
+
+impl<T: Default + Clone> Batch<T> {
+    /// These value references with a value buffer.
+    fn new(vrs: Vec<u32>) -> Batch<T> {
+        let vals = vec![T::default(); vrs.len()];
+        Batch { vrs, vals }
+    }
 }
 
 /// Inputs fed from the bus: `vals[i] = bus[src[i]]`, then for each `(i, a, b)` of `convert`
@@ -196,7 +235,16 @@ struct Feed<T> {
     convert: Vec<(usize, f64, f64)>,
 }
 
-impl<T: Copy> Feed<T> {
+impl<T: Copy + Default> Feed<T> {
+    /// Inputs `vrs` fed from bus slots `src`, with these conversions.
+    fn new((vrs, src): (Vec<u32>, Vec<usize>), convert: Vec<(usize, f64, f64)>) -> Feed<T> {
+        Feed {
+            batch: Batch::new(vrs),
+            src,
+            convert,
+        }
+    }
+
     #[inline]
     fn gather(&mut self, bus: &[T]) {
         for (v, &s) in self.batch.vals.iter_mut().zip(&self.src) {
@@ -492,32 +540,26 @@ impl Engine {
         // Bus layout: per component, per kind, contiguous.
         let mut bus = Bus::default();
         let mut slot: BTreeMap<(usize, VarKind, u32), usize> = BTreeMap::new();
-        let mut out_lists: Vec<[Vec<u32>; 3]> = Vec::with_capacity(n);
-        let mut offs: Vec<[usize; 3]> = Vec::with_capacity(n);
+        let mut out_lists: Vec<PerKind<Vec<u32>>> = Vec::with_capacity(n);
+        let mut offs: Vec<PerKind<usize>> = Vec::with_capacity(n);
         for (i, src) in sources.iter().enumerate() {
-            let mut lists: [Vec<u32>; 3] = Default::default();
+            let mut lists = PerKind::<Vec<u32>>::default();
             for &(kind, vr) in src.keys() {
-                let k = match kind {
-                    VarKind::Real => 0,
-                    VarKind::Integer => 1,
-                    VarKind::Boolean => 2,
-                    VarKind::String => unreachable!("String connections are refused above"),
-                };
-                lists[k].push(vr);
+                lists.get_mut(kind).push(vr);
             }
-            let o = [bus.real.len(), bus.int.len(), bus.boolean.len()];
-            for (j, &vr) in lists[0].iter().enumerate() {
-                slot.insert((i, VarKind::Real, vr), o[0] + j);
+            let o = PerKind {
+                real: bus.real.len(),
+                int: bus.int.len(),
+                boolean: bus.boolean.len(),
+            };
+            for kind in PerKind::<()>::KINDS {
+                for (j, &vr) in lists.get_mut(kind).iter().enumerate() {
+                    slot.insert((i, kind, vr), *o.get(kind) + j);
+                }
             }
-            for (j, &vr) in lists[1].iter().enumerate() {
-                slot.insert((i, VarKind::Integer, vr), o[1] + j);
-            }
-            for (j, &vr) in lists[2].iter().enumerate() {
-                slot.insert((i, VarKind::Boolean, vr), o[2] + j);
-            }
-            bus.real.resize(o[0] + lists[0].len(), 0.0);
-            bus.int.resize(o[1] + lists[1].len(), 0);
-            bus.boolean.resize(o[2] + lists[2].len(), 0);
+            bus.real.resize(o.real + lists.real.len(), 0.0);
+            bus.int.resize(o.int + lists.int.len(), 0);
+            bus.boolean.resize(o.boolean + lists.boolean.len(), 0);
             offs.push(o);
             out_lists.push(lists);
         }
@@ -604,65 +646,36 @@ impl Engine {
             }
             let md: &ModelDescription = &fmu.description;
 
-            let mut in_real = Feed::<f64>::default();
-            let mut in_int = Feed::<i32>::default();
-            let mut in_bool = Feed::<i32>::default();
+            // Per kind: value references, bus slots; Real conversions by position.
+            let mut feeds = PerKind::<(Vec<u32>, Vec<usize>)>::default();
+            let mut convert = vec![];
             for &(kind, vr, (src_c, src_vr), conversion) in &fed[ci] {
-                let s = slot[&(src_c, kind, src_vr)];
-                match kind {
-                    VarKind::Real => {
-                        if let Some((a, b)) = conversion {
-                            in_real.convert.push((in_real.batch.vrs.len(), a, b));
-                        }
-                        in_real.batch.vrs.push(vr);
-                        in_real.src.push(s);
-                    }
-                    VarKind::Integer => {
-                        in_int.batch.vrs.push(vr);
-                        in_int.src.push(s);
-                    }
-                    VarKind::Boolean => {
-                        in_bool.batch.vrs.push(vr);
-                        in_bool.src.push(s);
-                    }
-                    VarKind::String => unreachable!(),
+                let (vrs, src) = feeds.get_mut(kind);
+                if let (VarKind::Real, Some((a, b))) = (kind, conversion) {
+                    convert.push((vrs.len(), a, b));
                 }
+                vrs.push(vr);
+                src.push(slot[&(src_c, kind, src_vr)]);
             }
-            in_real.batch.vals = vec![0.0; in_real.src.len()];
-            in_int.batch.vals = vec![0; in_int.src.len()];
-            in_bool.batch.vals = vec![0; in_bool.src.len()];
+            let in_real = Feed::<f64>::new(feeds.real, convert);
+            let in_int = Feed::<i32>::new(feeds.int, vec![]);
+            let in_bool = Feed::<i32>::new(feeds.boolean, vec![]);
 
             let table_feed = match &table {
                 Some((ti, t)) if *ti == ci => Some(table_feed(md, t, &fmu.file_name)?),
                 _ => None,
             };
 
-            let mut rec_real = Batch::default();
-            let mut rec_real_col = vec![];
-            let mut rec_int = Batch::default();
-            let mut rec_int_col = vec![];
-            let mut rec_bool = Batch::default();
-            let mut rec_bool_col = vec![];
+            // Per kind: value references and CSV columns.
+            let mut recs = PerKind::<(Vec<u32>, Vec<usize>)>::default();
             for &(kind, vr, col) in &rec[ci] {
-                match kind {
-                    VarKind::Real => {
-                        rec_real.vrs.push(vr);
-                        rec_real_col.push(col);
-                    }
-                    VarKind::Integer => {
-                        rec_int.vrs.push(vr);
-                        rec_int_col.push(col);
-                    }
-                    VarKind::Boolean => {
-                        rec_bool.vrs.push(vr);
-                        rec_bool_col.push(col);
-                    }
-                    VarKind::String => unreachable!(),
-                }
+                let (vrs, cols) = recs.get_mut(kind);
+                vrs.push(vr);
+                cols.push(col);
             }
-            rec_real.vals = vec![0.0; rec_real.vrs.len()];
-            rec_int.vals = vec![0; rec_int.vrs.len()];
-            rec_bool.vals = vec![0; rec_bool.vrs.len()];
+            let (rec_real, rec_real_col) = (Batch::<f64>::new(recs.real.0), recs.real.1);
+            let (rec_int, rec_int_col) = (Batch::<i32>::new(recs.int.0), recs.int.1);
+            let (rec_bool, rec_bool_col) = (Batch::<i32>::new(recs.boolean.0), recs.boolean.1);
 
             let mut watch_batch = Batch::default();
             let mut watch_at = vec![];
@@ -672,15 +685,19 @@ impl Engine {
             }
             watch_batch.vals = vec![0.0; watch_batch.vrs.len()];
 
-            let [out_real, out_int, out_bool] = std::mem::take(&mut out_lists[ci]);
+            let PerKind {
+                real: out_real,
+                int: out_int,
+                boolean: out_bool,
+            } = std::mem::take(&mut out_lists[ci]);
             comps.push(Comp {
                 inst,
                 out_real,
-                out_real_off: offs[ci][0],
+                out_real_off: offs[ci].real,
                 out_int,
-                out_int_off: offs[ci][1],
+                out_int_off: offs[ci].int,
                 out_bool,
-                out_bool_off: offs[ci][2],
+                out_bool_off: offs[ci].boolean,
                 in_real,
                 in_int,
                 in_bool,

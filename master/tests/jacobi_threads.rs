@@ -66,12 +66,14 @@ fn threaded_jacobi_equals_sequential_on_the_c_chain() {
 }
 
 fn fmu_dir() -> PathBuf {
-    let d = std::env::var_os("FMU_DIR").map(PathBuf::from).unwrap_or_else(|| {
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("..")
-            .join("target")
-            .join("fmu")
-    });
+    let d = std::env::var_os("FMU_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("..")
+                .join("target")
+                .join("fmu")
+        });
     for f in ["TrainLTD.fmu", "WagonGroup.fmu"] {
         assert!(
             d.join(f).is_file(),
