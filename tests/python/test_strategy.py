@@ -7,7 +7,8 @@
   communication point;
 * b (rest_of_train = single_dof, not offered by this WagonGroup) is refused with the FMU's
   message naming rest_of_train, not a crash;
-* the packer's target/fmu/strategy_d.ssp runs as the loose master/systems/strategy_d.ssd.
+* the packer's target/fmu/strategy_d.ssp runs as the loose master/systems/strategy_d.ssd;
+* over the first 35 s strategy d finds curve 1 for every wagon with its outer-wheel peak.
 """
 import json
 import pathlib
@@ -144,3 +145,30 @@ def test_packed_strategy_d_ssp_runs_as_the_loose_ssd(railcosim, fmus, tmp_path):
         outs.append((out / "results.csv").read_bytes())
     assert outs[0].count(b"\n") == 1 + 6, "header + rows at 0, 0.01, ..., 0.05 s"
     assert outs[0] == outs[1]
+
+
+def test_strategy_d_finds_curve_1_and_its_peak_per_wagon(railcosim, fmus, tmp_path):
+    # The first 35 s (the CI window of the validation plan): every wagon's leading wheelset runs
+    # through curve 1 (R = 200 m, left-hand: curvature +0.005 1/m; wagon 120 from about 11 s to
+    # 32 s). The summary's peak, taken at every 1 ms communication point, is at least the largest
+    # right-wheel (outer) YQ2m of the 10 ms rows inside the window, and YQ2m changes only every
+    # 0.5 m (27 ms at 18.5 m/s), so the rows see nearly every value: within 0.02 of it.
+    out = tmp_path / "d35"
+    run_master(railcosim, "strategy", "d", "--stop", 35, "--out", out, "--fmu-dir", fmus)
+    summary = json.loads((out / "summary.json").read_text())
+    header, data = read_master_csv(out / "results.csv")
+    t = data[:, 0]
+    for w in WAGONS:
+        k = data[:, header.index(f"wagon[{w}].axle[1].curvature")]
+        right = data[:, header.index(f"wagon[{w}].axle[1].right.YQ2m")]
+        inside = k != 0
+        assert np.all(k[inside] > 0), "curve 1 turns left"
+        assert abs(k.max() - 1 / 200) < 1e-9
+        entered, left = t[inside][0], t[inside][-1]
+        assert 9 < entered < 13 and 30 < left < 35, (w, entered, left)
+        peaks = summary["peak_yq"][f"wagon{w}"]
+        assert list(peaks) == ["curve1"], peaks
+        seen = right[inside].max()
+        assert seen <= peaks["curve1"] <= seen + 0.02, (w, peaks, seen)
+        # Flanging in a 200 m curve: clearly above the tangent's level, below the 0.8 limit.
+        assert 0.1 < peaks["curve1"] < 0.8
