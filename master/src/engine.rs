@@ -19,6 +19,7 @@ use std::collections::BTreeMap;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Condvar, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, bail, Context as _, Result};
@@ -73,6 +74,20 @@ pub enum Columns {
     Chosen(Vec<(usize, String)>),
 }
 
+/// Watches Real variables at every communication point (after initialization, after every step,
+/// and at the time an FMU ended the simulation), e.g. the railway summary of
+/// [`crate::railway`]; the engine knows nothing of what the values mean.
+pub trait Observer: Send {
+    /// The Real variables to watch, as (component index, variable name), given each component's
+    /// instance name and modelDescription. Called once, before instantiation.
+    fn watch(&mut self, components: &[(&str, &ModelDescription)]) -> Result<Vec<(usize, String)>>;
+    /// The watched values at time `t` (s), in the order [`Observer::watch`] gave. Called in the
+    /// step loop: it must not allocate.
+    fn observe(&mut self, t: f64, values: &[f64]);
+    /// Adds what it found to the summary at the end of the run.
+    fn finish(&mut self, summary: &mut Summary);
+}
+
 /// Everything a run needs.
 pub struct Setup {
     pub components: Vec<ComponentSpec>,
@@ -97,6 +112,11 @@ pub struct Setup {
     pub strategy: String,
     /// When loading started (unpacking), for `init_s`.
     pub loading_started: Instant,
+    /// Watches outputs at every communication point and adds to the summary (`None`: nothing).
+    pub observer: Option<Box<dyn Observer>>,
+    /// Under Jacobi, step the components on threads of their own (one per component; results
+    /// equal the sequential Jacobi bit for bit). Ignored under Gauss-Seidel.
+    pub jacobi_threads: bool,
 }
 
 /// Initialization Mode propagation: at most this many passes ...
@@ -160,11 +180,50 @@ struct Bus {
     boolean: Vec<i32>,
 }
 
+/// One value per base type the engine exchanges (Enumeration travels as Integer; String
+/// variables are never exchanged nor recorded, which `initialize` checks first).
+#[derive(Default, Clone)]
+struct PerKind<T> {
+    real: T,
+    int: T,
+    boolean: T,
+}
+
+impl<T> PerKind<T> {
+    const KINDS: [VarKind; 3] = [VarKind::Real, VarKind::Integer, VarKind::Boolean];
+
+    fn get(&self, kind: VarKind) -> &T {
+        match kind {
+            VarKind::Real => &self.real,
+            VarKind::Integer => &self.int,
+            VarKind::Boolean => &self.boolean,
+            VarKind::String => unreachable!("String variables are refused before"),
+        }
+    }
+
+    fn get_mut(&mut self, kind: VarKind) -> &mut T {
+        match kind {
+            VarKind::Real => &mut self.real,
+            VarKind::Integer => &mut self.int,
+            VarKind::Boolean => &mut self.boolean,
+            VarKind::String => unreachable!("String variables are refused before"),
+        }
+    }
+}
+
 /// A batch of variables of one kind read from or written to one FMU.
 #[derive(Default)]
 struct Batch<T> {
     vrs: Vec<u32>,
     vals: Vec<T>,
+}
+
+impl<T: Default + Clone> Batch<T> {
+    /// These value references with a value buffer.
+    fn new(vrs: Vec<u32>) -> Batch<T> {
+        let vals = vec![T::default(); vrs.len()];
+        Batch { vrs, vals }
+    }
 }
 
 /// Inputs fed from the bus: `vals[i] = bus[src[i]]`, then for each `(i, a, b)` of `convert`
@@ -176,7 +235,16 @@ struct Feed<T> {
     convert: Vec<(usize, f64, f64)>,
 }
 
-impl<T: Copy> Feed<T> {
+impl<T: Copy + Default> Feed<T> {
+    /// Inputs `vrs` fed from bus slots `src`, with these conversions.
+    fn new((vrs, src): (Vec<u32>, Vec<usize>), convert: Vec<(usize, f64, f64)>) -> Feed<T> {
+        Feed {
+            batch: Batch::new(vrs),
+            src,
+            convert,
+        }
+    }
+
     #[inline]
     fn gather(&mut self, bus: &[T]) {
         for (v, &s) in self.batch.vals.iter_mut().zip(&self.src) {
@@ -226,10 +294,9 @@ struct Comp {
     rec_int_col: Vec<usize>,
     rec_bool: Batch<i32>,
     rec_bool_col: Vec<usize>,
-    /// `.YQ` outputs watched at every communication point and their running peaks |Y/Q|.
-    yq: Batch<f64>,
-    yq_peak: Vec<f64>,
-    yq_key: Vec<String>,
+    /// Variables the observer watches, and where they go in the observer's value buffer.
+    watch: Batch<f64>,
+    watch_at: Vec<usize>,
     fmu: Fmu,
 }
 
@@ -283,11 +350,16 @@ impl Comp {
         self.inst.get_boolean(
             &self.out_bool,
             &mut bus.boolean[self.out_bool_off..self.out_bool_off + n],
-        )?;
-        if !self.yq.vrs.is_empty() {
-            self.inst.get_real(&self.yq.vrs, &mut self.yq.vals)?;
-            for (p, v) in self.yq_peak.iter_mut().zip(&self.yq.vals) {
-                *p = p.max(v.abs());
+        )
+    }
+
+    /// Reads the watched variables into `values` (the observer's buffer).
+    #[inline]
+    fn get_watched(&mut self, values: &mut [f64]) -> Result<(), CallError> {
+        if !self.watch.vrs.is_empty() {
+            self.inst.get_real(&self.watch.vrs, &mut self.watch.vals)?;
+            for (&v, &i) in self.watch.vals.iter().zip(&self.watch_at) {
+                values[i] = v;
             }
         }
         Ok(())
@@ -340,6 +412,10 @@ pub struct Engine {
     init_passes: usize,
     bodies: Option<i64>,
     dofs: Option<i64>,
+    observer: Option<Box<dyn Observer>>,
+    /// The observer's value buffer.
+    watched: Vec<f64>,
+    jacobi_threads: bool,
 }
 
 impl Engine {
@@ -381,9 +457,35 @@ impl Engine {
             progress,
             strategy,
             loading_started,
+            mut observer,
+            jacobi_threads,
             ..
         } = setup;
         let n = components.len();
+
+        // The observer's variables, per component: (vr, index in its value buffer).
+        let mut watch: Vec<Vec<(u32, usize)>> = vec![Vec::new(); n];
+        let mut watched_len = 0;
+        if let Some(o) = observer.as_mut() {
+            let descriptions: Vec<(&str, &ModelDescription)> = components
+                .iter()
+                .map(|c| (c.name.as_str(), &*c.fmu.description))
+                .collect();
+            let wanted = o.watch(&descriptions)?;
+            for (i, (ci, vn)) in wanted.iter().enumerate() {
+                let c = &components[*ci];
+                let v = lookup(&c.fmu, &c.name, vn)?;
+                if v.kind.base_type() != BaseType::Real {
+                    bail!(
+                        "component {}: {vn} is {}, the summary watches Real variables only",
+                        c.name,
+                        v.kind.base_type()
+                    );
+                }
+                watch[*ci].push((v.value_reference, i));
+            }
+            watched_len = wanted.len();
+        }
 
         // Resolve connections: slots on the bus for each distinct source output.
         let mut sources: Vec<BTreeMap<(VarKind, u32), (String, usize)>> = vec![BTreeMap::new(); n];
@@ -438,32 +540,26 @@ impl Engine {
         // Bus layout: per component, per kind, contiguous.
         let mut bus = Bus::default();
         let mut slot: BTreeMap<(usize, VarKind, u32), usize> = BTreeMap::new();
-        let mut out_lists: Vec<[Vec<u32>; 3]> = Vec::with_capacity(n);
-        let mut offs: Vec<[usize; 3]> = Vec::with_capacity(n);
+        let mut out_lists: Vec<PerKind<Vec<u32>>> = Vec::with_capacity(n);
+        let mut offs: Vec<PerKind<usize>> = Vec::with_capacity(n);
         for (i, src) in sources.iter().enumerate() {
-            let mut lists: [Vec<u32>; 3] = Default::default();
+            let mut lists = PerKind::<Vec<u32>>::default();
             for &(kind, vr) in src.keys() {
-                let k = match kind {
-                    VarKind::Real => 0,
-                    VarKind::Integer => 1,
-                    VarKind::Boolean => 2,
-                    VarKind::String => unreachable!("String connections are refused above"),
-                };
-                lists[k].push(vr);
+                lists.get_mut(kind).push(vr);
             }
-            let o = [bus.real.len(), bus.int.len(), bus.boolean.len()];
-            for (j, &vr) in lists[0].iter().enumerate() {
-                slot.insert((i, VarKind::Real, vr), o[0] + j);
+            let o = PerKind {
+                real: bus.real.len(),
+                int: bus.int.len(),
+                boolean: bus.boolean.len(),
+            };
+            for kind in PerKind::<()>::KINDS {
+                for (j, &vr) in lists.get_mut(kind).iter().enumerate() {
+                    slot.insert((i, kind, vr), *o.get(kind) + j);
+                }
             }
-            for (j, &vr) in lists[1].iter().enumerate() {
-                slot.insert((i, VarKind::Integer, vr), o[1] + j);
-            }
-            for (j, &vr) in lists[2].iter().enumerate() {
-                slot.insert((i, VarKind::Boolean, vr), o[2] + j);
-            }
-            bus.real.resize(o[0] + lists[0].len(), 0.0);
-            bus.int.resize(o[1] + lists[1].len(), 0);
-            bus.boolean.resize(o[2] + lists[2].len(), 0);
+            bus.real.resize(o.real + lists.real.len(), 0.0);
+            bus.int.resize(o.int + lists.int.len(), 0);
+            bus.boolean.resize(o.boolean + lists.boolean.len(), 0);
             offs.push(o);
             out_lists.push(lists);
         }
@@ -550,92 +646,58 @@ impl Engine {
             }
             let md: &ModelDescription = &fmu.description;
 
-            let mut in_real = Feed::<f64>::default();
-            let mut in_int = Feed::<i32>::default();
-            let mut in_bool = Feed::<i32>::default();
+            // Per kind: value references, bus slots; Real conversions by position.
+            let mut feeds = PerKind::<(Vec<u32>, Vec<usize>)>::default();
+            let mut convert = vec![];
             for &(kind, vr, (src_c, src_vr), conversion) in &fed[ci] {
-                let s = slot[&(src_c, kind, src_vr)];
-                match kind {
-                    VarKind::Real => {
-                        if let Some((a, b)) = conversion {
-                            in_real.convert.push((in_real.batch.vrs.len(), a, b));
-                        }
-                        in_real.batch.vrs.push(vr);
-                        in_real.src.push(s);
-                    }
-                    VarKind::Integer => {
-                        in_int.batch.vrs.push(vr);
-                        in_int.src.push(s);
-                    }
-                    VarKind::Boolean => {
-                        in_bool.batch.vrs.push(vr);
-                        in_bool.src.push(s);
-                    }
-                    VarKind::String => unreachable!(),
+                let (vrs, src) = feeds.get_mut(kind);
+                if let (VarKind::Real, Some((a, b))) = (kind, conversion) {
+                    convert.push((vrs.len(), a, b));
                 }
+                vrs.push(vr);
+                src.push(slot[&(src_c, kind, src_vr)]);
             }
-            in_real.batch.vals = vec![0.0; in_real.src.len()];
-            in_int.batch.vals = vec![0; in_int.src.len()];
-            in_bool.batch.vals = vec![0; in_bool.src.len()];
+            let in_real = Feed::<f64>::new(feeds.real, convert);
+            let in_int = Feed::<i32>::new(feeds.int, vec![]);
+            let in_bool = Feed::<i32>::new(feeds.boolean, vec![]);
 
             let table_feed = match &table {
                 Some((ti, t)) if *ti == ci => Some(table_feed(md, t, &fmu.file_name)?),
                 _ => None,
             };
 
-            let mut rec_real = Batch::default();
-            let mut rec_real_col = vec![];
-            let mut rec_int = Batch::default();
-            let mut rec_int_col = vec![];
-            let mut rec_bool = Batch::default();
-            let mut rec_bool_col = vec![];
+            // Per kind: value references and CSV columns.
+            let mut recs = PerKind::<(Vec<u32>, Vec<usize>)>::default();
             for &(kind, vr, col) in &rec[ci] {
-                match kind {
-                    VarKind::Real => {
-                        rec_real.vrs.push(vr);
-                        rec_real_col.push(col);
-                    }
-                    VarKind::Integer => {
-                        rec_int.vrs.push(vr);
-                        rec_int_col.push(col);
-                    }
-                    VarKind::Boolean => {
-                        rec_bool.vrs.push(vr);
-                        rec_bool_col.push(col);
-                    }
-                    VarKind::String => unreachable!(),
-                }
+                let (vrs, cols) = recs.get_mut(kind);
+                vrs.push(vr);
+                cols.push(col);
             }
-            rec_real.vals = vec![0.0; rec_real.vrs.len()];
-            rec_int.vals = vec![0; rec_int.vrs.len()];
-            rec_bool.vals = vec![0; rec_bool.vrs.len()];
+            let (rec_real, rec_real_col) = (Batch::<f64>::new(recs.real.0), recs.real.1);
+            let (rec_int, rec_int_col) = (Batch::<i32>::new(recs.int.0), recs.int.1);
+            let (rec_bool, rec_bool_col) = (Batch::<i32>::new(recs.boolean.0), recs.boolean.1);
 
-            let mut yq = Batch::default();
-            let mut yq_key = vec![];
-            for v in &md.model_variables {
-                if v.causality == Causality::Output
-                    && v.kind.base_type() == BaseType::Real
-                    && (v.name == "YQ" || v.name.ends_with(".YQ"))
-                {
-                    yq.vrs.push(v.value_reference);
-                    yq_key.push(match v.name.split_once('.') {
-                        Some((wagon, _)) => format!("{name}.{wagon}"),
-                        None => name.clone(),
-                    });
-                }
+            let mut watch_batch = Batch::default();
+            let mut watch_at = vec![];
+            for &(vr, i) in &watch[ci] {
+                watch_batch.vrs.push(vr);
+                watch_at.push(i);
             }
-            yq.vals = vec![0.0; yq.vrs.len()];
-            let yq_peak = vec![0.0; yq.vrs.len()];
+            watch_batch.vals = vec![0.0; watch_batch.vrs.len()];
 
-            let [out_real, out_int, out_bool] = std::mem::take(&mut out_lists[ci]);
+            let PerKind {
+                real: out_real,
+                int: out_int,
+                boolean: out_bool,
+            } = std::mem::take(&mut out_lists[ci]);
             comps.push(Comp {
                 inst,
                 out_real,
-                out_real_off: offs[ci][0],
+                out_real_off: offs[ci].real,
                 out_int,
-                out_int_off: offs[ci][1],
+                out_int_off: offs[ci].int,
                 out_bool,
-                out_bool_off: offs[ci][2],
+                out_bool_off: offs[ci].boolean,
                 in_real,
                 in_int,
                 in_bool,
@@ -646,9 +708,8 @@ impl Engine {
                 rec_int_col,
                 rec_bool,
                 rec_bool_col,
-                yq,
-                yq_peak,
-                yq_key,
+                watch: watch_batch,
+                watch_at,
                 fmu,
             });
         }
@@ -688,7 +749,11 @@ impl Engine {
             init_passes,
             bodies,
             dofs,
+            observer,
+            watched: vec![0.0; watched_len],
+            jacobi_threads,
         };
+        engine.observe(start)?;
         engine.record(start)?;
         engine.init_s = loading_started.elapsed().as_secs_f64();
         Ok(engine)
@@ -704,42 +769,39 @@ impl Engine {
         self.steps
     }
 
+    /// Hands the watched values at `t` to the observer.
+    fn observe(&mut self, t: f64) -> Result<(), CallError> {
+        let mut comps = std::mem::take(&mut self.comps);
+        let r = self.observe_with(&mut comps, t);
+        self.comps = comps;
+        r
+    }
+
     fn record(&mut self, t: f64) -> Result<()> {
-        for c in &mut self.comps {
-            c.record(&mut self.row)?;
+        let mut comps = std::mem::take(&mut self.comps);
+        let r = self.record_with(&mut comps, t);
+        self.comps = comps;
+        r
+    }
+
+    #[inline]
+    fn observe_with(&mut self, comps: &mut dyn Components, t: f64) -> Result<(), CallError> {
+        if let Some(o) = self.observer.as_mut() {
+            let watched = &mut self.watched;
+            comps.each(&mut |c| c.get_watched(watched))?;
+            o.observe(t, watched);
         }
+        Ok(())
+    }
+
+    #[inline]
+    fn record_with(&mut self, comps: &mut dyn Components, t: f64) -> Result<()> {
+        let row = &mut self.row;
+        comps.each(&mut |c| c.record(row))?;
         self.sink
             .as_mut()
             .expect("open sink")
             .push_row(t, &self.row)?;
-        Ok(())
-    }
-
-    /// One communication step from t_k to t_{k+1}.
-    #[inline]
-    fn step(&mut self, k: u64) -> Result<(), CallError> {
-        let t = self.start + k as f64 * self.step;
-        let h = (self.start + (k + 1) as f64 * self.step) - t;
-        match self.order {
-            Order::GaussSeidel => {
-                for c in &mut self.comps {
-                    c.set_inputs(&self.bus)?;
-                    c.set_table_inputs(t)?;
-                    c.inst.do_step(t, h)?;
-                    c.get_outputs(&mut self.bus)?;
-                }
-            }
-            Order::Jacobi => {
-                for c in &mut self.comps {
-                    c.set_inputs(&self.bus)?;
-                    c.set_table_inputs(t)?;
-                    c.inst.do_step(t, h)?;
-                }
-                for c in &mut self.comps {
-                    c.get_outputs(&mut self.bus)?;
-                }
-            }
-        }
         Ok(())
     }
 
@@ -759,18 +821,7 @@ impl Engine {
             Some((done, t_end)) => (done, t_end - self.start),
             None => (self.steps, self.steps as f64 * self.step),
         };
-        let mut peaks: BTreeMap<String, BTreeMap<String, f64>> = BTreeMap::new();
-        for c in &self.comps {
-            for (key, &p) in c.yq_key.iter().zip(&c.yq_peak) {
-                let e = peaks
-                    .entry(key.clone())
-                    .or_default()
-                    .entry("run".to_string())
-                    .or_insert(0.0);
-                *e = e.max(p);
-            }
-        }
-        Ok(Summary {
+        let mut summary = Summary {
             strategy: self.strategy.clone(),
             step: self.step,
             simulated_s: simulated,
@@ -785,8 +836,14 @@ impl Engine {
             steps,
             bodies: self.bodies,
             dofs: self.dofs,
-            peak_yq: if peaks.is_empty() { None } else { Some(peaks) },
-        })
+            force_direction: None,
+            order: None,
+            peak_yq: None,
+        };
+        if let Some(o) = self.observer.as_mut() {
+            o.finish(&mut summary);
+        }
+        Ok(summary)
     }
 
     /// Wall and CPU time of the steps, and `Some((steps completed, end time))` if an FMU
@@ -816,9 +873,35 @@ impl Engine {
     }
 
     fn steps_loop(&mut self, done: &AtomicU64) -> Result<Option<(u64, f64)>> {
+        // The components leave `self` for the loop, so that the threaded Jacobi can lend them
+        // to its workers while the loop keeps the rest of the engine.
+        let mut comps = std::mem::take(&mut self.comps);
+        let r = if self.order == Order::Jacobi && self.jacobi_threads && comps.len() > 1 {
+            threaded_jacobi(self, &mut comps, done)
+        } else {
+            let order = self.order;
+            self.loop_with(
+                &mut Sequential {
+                    comps: &mut comps,
+                    order,
+                },
+                done,
+            )
+        };
+        self.comps = comps;
+        r
+    }
+
+    fn loop_with(
+        &mut self,
+        comps: &mut dyn Components,
+        done: &AtomicU64,
+    ) -> Result<Option<(u64, f64)>> {
         let mut since_output = 0u64;
         for k in 0..self.steps {
-            if let Err(e) = self.step(k) {
+            let t = self.start + k as f64 * self.step;
+            let t_next = self.start + (k + 1) as f64 * self.step;
+            if let Err(e) = comps.step(&mut self.bus, t, t_next - t) {
                 return match e.ended_at {
                     Some(t_end) => {
                         log::warn!(
@@ -827,17 +910,18 @@ impl Engine {
                             e.fmu,
                             num(t_end)
                         );
-                        self.record(t_end)?;
+                        self.observe_with(comps, t_end)?;
+                        self.record_with(comps, t_end)?;
                         Ok(Some((k, t_end)))
                     }
                     None => Err(e.into()),
                 };
             }
+            self.observe_with(comps, t_next)?;
             since_output += 1;
             if since_output == self.output_every {
                 since_output = 0;
-                let t = self.start + (k + 1) as f64 * self.step;
-                self.record(t)?;
+                self.record_with(comps, t_next)?;
             }
             if k & 63 == 63 {
                 done.store(k + 1, Ordering::Relaxed);
@@ -845,6 +929,308 @@ impl Engine {
         }
         Ok(None)
     }
+}
+
+/// The components as the step loop sees them: stepped together, visited one by one.
+trait Components {
+    /// One communication step of every component from `t` to `t + h` (s).
+    fn step(&mut self, bus: &mut Bus, t: f64, h: f64) -> Result<(), CallError>;
+    /// `f` on every component, in order.
+    fn each(
+        &mut self,
+        f: &mut dyn FnMut(&mut Comp) -> Result<(), CallError>,
+    ) -> Result<(), CallError>;
+}
+
+impl Components for Vec<Comp> {
+    /// Gauss-Seidel (not used: the loop goes through [`Sequential`]).
+    fn step(&mut self, bus: &mut Bus, t: f64, h: f64) -> Result<(), CallError> {
+        Sequential {
+            comps: self,
+            order: Order::GaussSeidel,
+        }
+        .step(bus, t, h)
+    }
+
+    fn each(
+        &mut self,
+        f: &mut dyn FnMut(&mut Comp) -> Result<(), CallError>,
+    ) -> Result<(), CallError> {
+        self.iter_mut().try_for_each(f)
+    }
+}
+
+/// Every component on the loop's thread.
+struct Sequential<'a> {
+    comps: &'a mut Vec<Comp>,
+    order: Order,
+}
+
+impl Components for Sequential<'_> {
+    #[inline]
+    fn step(&mut self, bus: &mut Bus, t: f64, h: f64) -> Result<(), CallError> {
+        match self.order {
+            Order::GaussSeidel => {
+                for c in self.comps.iter_mut() {
+                    c.set_inputs(bus)?;
+                    c.set_table_inputs(t)?;
+                    c.inst.do_step(t, h)?;
+                    c.get_outputs(bus)?;
+                }
+            }
+            Order::Jacobi => {
+                for c in self.comps.iter_mut() {
+                    c.set_inputs(bus)?;
+                    c.set_table_inputs(t)?;
+                    c.inst.do_step(t, h)?;
+                }
+                for c in self.comps.iter_mut() {
+                    c.get_outputs(bus)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn each(
+        &mut self,
+        f: &mut dyn FnMut(&mut Comp) -> Result<(), CallError>,
+    ) -> Result<(), CallError> {
+        self.comps.iter_mut().try_for_each(f)
+    }
+}
+
+/// What the loop's thread tells the workers: the step to do (a generation count with its t and
+/// h, and which component the loop's thread steps itself), or stop; and how many workers are
+/// still stepping.
+#[derive(Default)]
+struct GateState {
+    generation: u64,
+    t: f64,
+    h: f64,
+    main: usize,
+    stop: bool,
+    pending: usize,
+}
+
+/// The meeting point of the loop's thread and the workers (a mutex and two condition
+/// variables: nothing allocates per step, and a stop releases however many workers started).
+#[derive(Default)]
+struct Gate {
+    state: Mutex<GateState>,
+    go: Condvar,
+    finished: Condvar,
+}
+
+/// A step of the workers: its generation, t and h (s), the component of the loop's thread.
+type WorkerStep = (u64, f64, f64, usize);
+
+impl Gate {
+    /// Starts a step of every worker.
+    fn release(&self, t: f64, h: f64, main: usize, workers: usize) {
+        let mut s = lock(&self.state);
+        s.generation += 1;
+        s.t = t;
+        s.h = h;
+        s.main = main;
+        s.pending = workers;
+        self.go.notify_all();
+    }
+
+    /// Waits until every worker has done its step.
+    fn wait_finished(&self) {
+        let mut s = lock(&self.state);
+        while s.pending > 0 {
+            s = self.finished.wait(s).unwrap_or_else(|e| e.into_inner());
+        }
+    }
+
+    /// A worker: the next step after generation `seen`, or `None` to stop.
+    fn next(&self, seen: u64) -> Option<WorkerStep> {
+        let mut s = lock(&self.state);
+        while s.generation == seen && !s.stop {
+            s = self.go.wait(s).unwrap_or_else(|e| e.into_inner());
+        }
+        (!s.stop).then_some((s.generation, s.t, s.h, s.main))
+    }
+
+    /// A worker has done its step.
+    fn done(&self) {
+        let mut s = lock(&self.state);
+        s.pending -= 1;
+        if s.pending == 0 {
+            self.finished.notify_one();
+        }
+    }
+
+    fn stop(&self) {
+        lock(&self.state).stop = true;
+        self.go.notify_all();
+    }
+}
+
+/// Worker `w` steps every component but the loop thread's `main`, in order.
+#[inline]
+fn worker_component(w: usize, main: usize) -> usize {
+    if w < main {
+        w
+    } else {
+        w + 1
+    }
+}
+
+/// Steps done on the loop's thread alone at the start of a threaded Jacobi run, timing each
+/// component's `fmi2DoStep`: the slowest then stays on the loop's thread, so that the others'
+/// workers wake up while it works and the loop's thread seldom waits for them.
+const WARM_UP_STEPS: u32 = 16;
+
+/// Jacobi with one component on the loop's thread and every other on a worker thread of its
+/// own: each step the loop's thread sets every component's inputs from the bus (the outputs at
+/// t), releases the workers, steps its component, waits for the workers, then reads every
+/// output. Each instance sees the same calls in the same order as under the sequential Jacobi,
+/// so the results are the same bit for bit whichever thread steps it; a step takes as long as
+/// the slowest FMU's plus the threads' meeting.
+struct Threaded<'a, 'c> {
+    slots: &'a [Mutex<&'c mut Comp>],
+    /// The component the loop's thread steps (chosen after the warm-up).
+    main: usize,
+    warm_up: u32,
+    /// Seconds each component's `fmi2DoStep` took during the warm-up.
+    spent: &'a mut [f64],
+    /// Per worker: the failure of its last step.
+    results: &'a [Mutex<Option<CallError>>],
+    gate: &'a Gate,
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    // A worker that panicked holding it is reported by the scope; the data stays usable.
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+impl Threaded<'_, '_> {
+    /// A warm-up step: every component on the loop's thread, timed.
+    fn warm_up_step(&mut self, t: f64, h: f64) -> Result<(), CallError> {
+        for (slot, spent) in self.slots.iter().zip(self.spent.iter_mut()) {
+            let mut c = lock(slot);
+            c.set_table_inputs(t)?;
+            let started = Instant::now();
+            c.inst.do_step(t, h)?;
+            *spent += started.elapsed().as_secs_f64();
+        }
+        self.warm_up -= 1;
+        if self.warm_up == 0 {
+            self.main = self
+                .spent
+                .iter()
+                .enumerate()
+                .max_by(|a, b| a.1.total_cmp(b.1))
+                .map_or(0, |(i, _)| i);
+        }
+        Ok(())
+    }
+}
+
+impl Components for Threaded<'_, '_> {
+    #[inline]
+    fn step(&mut self, bus: &mut Bus, t: f64, h: f64) -> Result<(), CallError> {
+        for c in self.slots {
+            lock(c).set_inputs(bus)?;
+        }
+        if self.warm_up > 0 {
+            self.warm_up_step(t, h)?;
+        } else {
+            let workers = self.slots.len() - 1;
+            self.gate.release(t, h, self.main, workers);
+            let mut main = Some({
+                let mut c = lock(&self.slots[self.main]);
+                c.set_table_inputs(t).and_then(|()| c.inst.do_step(t, h))
+            });
+            self.gate.wait_finished();
+            // The first failure in component order, as the sequential Jacobi reports it.
+            for i in 0..self.slots.len() {
+                if i == self.main {
+                    if let Some(Err(e)) = main.take() {
+                        return Err(e);
+                    }
+                } else {
+                    let w = if i < self.main { i } else { i - 1 };
+                    if let Some(e) = lock(&self.results[w]).take() {
+                        return Err(e);
+                    }
+                }
+            }
+        }
+        for c in self.slots {
+            lock(c).get_outputs(bus)?;
+        }
+        Ok(())
+    }
+
+    fn each(
+        &mut self,
+        f: &mut dyn FnMut(&mut Comp) -> Result<(), CallError>,
+    ) -> Result<(), CallError> {
+        for c in self.slots {
+            f(&mut lock(c))?;
+        }
+        Ok(())
+    }
+}
+
+/// The step loop of [`Threaded`]: one worker per component but one, the loop, then the workers
+/// stopped (on success and on error alike).
+fn threaded_jacobi(
+    engine: &mut Engine,
+    comps: &mut [Comp],
+    done: &AtomicU64,
+) -> Result<Option<(u64, f64)>> {
+    let slots: Vec<Mutex<&mut Comp>> = comps.iter_mut().map(Mutex::new).collect();
+    let workers = slots.len() - 1;
+    let results: Vec<Mutex<Option<CallError>>> = (0..workers).map(|_| Mutex::new(None)).collect();
+    let mut spent = vec![0.0; slots.len()];
+    let gate = Gate::default();
+    std::thread::scope(|scope| {
+        let mut spawn_error = None;
+        for (w, result) in results.iter().enumerate() {
+            let (gate, slots) = (&gate, &slots);
+            let spawned = std::thread::Builder::new()
+                .name("jacobi-worker".into())
+                .spawn_scoped(scope, move || {
+                    let mut seen = 0;
+                    while let Some((generation, t, h, main)) = gate.next(seen) {
+                        seen = generation;
+                        let r = {
+                            let mut c = lock(&slots[worker_component(w, main)]);
+                            c.set_table_inputs(t).and_then(|()| c.inst.do_step(t, h))
+                        };
+                        if let Err(e) = r {
+                            *lock(result) = Some(e);
+                        }
+                        gate.done();
+                    }
+                });
+            if let Err(e) = spawned {
+                spawn_error = Some(e);
+                break;
+            }
+        }
+        let r = match spawn_error {
+            Some(e) => Err(anyhow!("cannot start a Jacobi worker thread: {e}")),
+            None => engine.loop_with(
+                &mut Threaded {
+                    slots: &slots,
+                    main: 0,
+                    warm_up: WARM_UP_STEPS,
+                    spent: &mut spent,
+                    results: &results,
+                    gate: &gate,
+                },
+                done,
+            ),
+        };
+        gate.stop();
+        r
+    })
 }
 
 /// The progress thread: a bar on stderr once the run has taken 2 s, updated at 10 Hz, until
