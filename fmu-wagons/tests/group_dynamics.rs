@@ -71,7 +71,8 @@ fn stays_in_its_quasi_static_state_on_tangent_track() {
 /// lateral components of its coupler and boundary forces, balance
 /// m (v^2 / R cos(phi) - g sin(phi)) in its track frame within 2 %. The average removes the
 /// bogies' oscillation about the steady state (the wagon's mean lateral acceleration relative
-/// to the track is zero there); 2 % is the validation tolerance.
+/// to the track is zero there); 2 % is the validation tolerance. The same samples check the
+/// wheel-load transfer's moment balance (5 %).
 #[test]
 fn quasi_static_curving_balance_in_the_200_m_circle() {
     let (mut g, solver) = load();
@@ -87,6 +88,9 @@ fn quasi_static_curving_balance_in_the_200_m_circle() {
         .map(|b| b.inertia.mass)
         .sum();
     let (mut rails, mut couplers, mut need, mut n) = (0.0, 0.0, 0.0, 0);
+    // Roll moments about the track centreline at rail level below the carbody centre.
+    let (mut rail_moment, mut coupler_moment, mut inertial_moment, mut q_transfer) =
+        (0.0, 0.0, 0.0, 0.0);
     let mut lead_y = 0.0_f64;
     for k in 0..6500 {
         let t = k as f64 * 1e-3;
@@ -110,15 +114,39 @@ fn quasi_static_curving_balance_in_the_200_m_circle() {
                 lat += (rt * (kin[ws].frame.rotation * f)).y;
             }
             rails += lat;
-            couplers += br
+            let (_, coupler_force, coupler_cg_moment) = *br
                 .iter()
                 .find(|(name, _, _)| name.starts_with("couplers"))
-                .unwrap()
-                .1
-                .y;
+                .unwrap();
+            couplers += coupler_force.y;
             let v = u[g.bodies[cb].offset];
             let phi = frame.cant_angle;
-            need += mass * (v * v * frame.curvature * phi.cos() - g.gravity() * phi.sin());
+            let a_y = v * v * frame.curvature * phi.cos() - g.gravity() * phi.sin();
+            let g_n = v * v * frame.curvature * phi.sin() + g.gravity() * phi.cos();
+            need += mass * a_y;
+            // Moment balance about O (carbody frame axes): the rail forces and the couplers
+            // carry every body's d'Alembert and gravity load m (a_y y^ + g_n z^) at its c.g.
+            let local = |p: &Vector3<f64>| rt * (p - frame.position);
+            let mut m_rails = 0.0;
+            for a in 0..4 {
+                let ws = WagonGroup::body_index(0, layout::WHEELSET + a);
+                let w = &g.wheel_forces[a];
+                let r = kin[ws].frame.rotation;
+                let (f, m) = (
+                    rt * (r * Vector3::from(w.force)),
+                    rt * (r * Vector3::from(w.moment)),
+                );
+                m_rails += (m + local(&kin[ws].position).cross(&f)).x;
+                // Inner (left, y > 0) minus outer wheel load.
+                q_transfer += w.wheels[0].vertical - w.wheels[1].vertical;
+            }
+            rail_moment += m_rails;
+            coupler_moment +=
+                (coupler_cg_moment + local(&kin[cb].position).cross(&coupler_force)).x;
+            for (b, body) in g.bodies.iter().enumerate().filter(|(_, b)| b.wagon == 0) {
+                let r = local(&kin[b].position);
+                inertial_moment += body.inertia.mass * (g_n * r.y - a_y * r.z);
+            }
             n += 1;
             lead_y =
                 lead_y.min(q[g.bodies[WagonGroup::body_index(0, layout::WHEELSET)].offset + 1]);
@@ -129,6 +157,27 @@ fn quasi_static_curving_balance_in_the_200_m_circle() {
     assert!(
         ((rails + couplers) / need - 1.0).abs() < 0.02,
         "rails {rails} + couplers {couplers} vs {need}"
+    );
+    // The wheel-load transfer (validation.md): the rails' roll moment about the centreline at
+    // rail level, with the couplers', carries sum m_k (g_n y_k - a_y h_k) over the wagon's 11
+    // bodies at their displaced c.g.s (y left = inward, h above rail). 5 % is the validation
+    // tolerance: it leaves room for the terms the static sum omits (the wheelsets' gyroscopic
+    // roll moments, about 0.5 kN m each, and the bodies' oscillation about the steady state).
+    let nf = n as f64;
+    let (rail_moment, coupler_moment, inertial_moment) =
+        (rail_moment / nf, coupler_moment / nf, inertial_moment / nf);
+    // The rails' moment is sum Q y_c - Y z_c over the contact points (their true positions):
+    // the nominal lever b = 0.75 m would overstate it, since the flange contact points of the
+    // outer wheels lie inside the tread's and the end wheelsets run 26 mm inward of the carbody's
+    // centreline in the 200 m curve. The effective lever is printed beside it.
+    eprintln!(
+        "roll moment about the centreline: rails {rail_moment:.0} N m + couplers {coupler_moment:.0} N m vs sum m (g_n y - a_y h) = {inertial_moment:.0} N m; sum (Q_in - Q_out) {:.0} N, effective lever {:.3} m",
+        q_transfer / nf,
+        rail_moment / (q_transfer / nf)
+    );
+    assert!(
+        ((rail_moment + coupler_moment) / inertial_moment - 1.0).abs() < 0.05,
+        "rails {rail_moment} + couplers {coupler_moment} vs {inertial_moment}"
     );
     // The leading wheelset runs in flange contact at the outer (right) rail: S1002/UIC60 flange
     // contact begins near 6 mm.
