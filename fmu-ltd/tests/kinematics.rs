@@ -276,3 +276,37 @@ fn hinted_lookups_equal_unhinted_forward_and_backward() {
         }
     }
 }
+
+/// The track frame is continuous where the route's pieces join (a discontinuity of 0.01 mm in
+/// rail level is a tenth of the wheels' static Hertz approach, about 0.1 mm, and would load or
+/// unload a wheel impulsively): position within 1e-8 m and rotation within 1e-9 across every
+/// break, from 1e-7 m before to 1e-7 m after (the frame itself moves 1e-7 m along x, and turns
+/// by at most Omega 1e-7 m there).
+#[test]
+fn the_frame_is_continuous_across_every_break() {
+    for (name, route, _) in both() {
+        for s in route.kinks() {
+            let (a, b) = (route.kinematics(s - 1e-7), route.kinematics(s + 1e-7));
+            let mut dp = 0.0_f64;
+            for i in 0..3 {
+                // Less the frame's own travel along its x axis over 2e-7 m.
+                let travel = a.rotation[i][0] * 2e-7;
+                dp = dp.max((b.position[i] - a.position[i] - travel).abs());
+            }
+            assert!(
+                dp < 1e-8,
+                "{name}: the frame's position jumps by {dp:e} m at s = {s} m"
+            );
+            let mut dr = 0.0_f64;
+            for i in 0..3 {
+                for j in 0..3 {
+                    dr = dr.max((b.rotation[i][j] - a.rotation[i][j]).abs());
+                }
+            }
+            assert!(
+                dr < 1e-9,
+                "{name}: the frame's rotation jumps by {dr:e} at s = {s} m"
+            );
+        }
+    }
+}
