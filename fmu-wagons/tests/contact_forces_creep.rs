@@ -512,3 +512,47 @@ fn beyond_the_table_the_coefficients_follow_kalkers_asymptotes() {
         assert!(c.c11.is_finite() && c.c22.is_finite() && c.c23.is_finite() && c.c33.is_finite());
     }
 }
+
+/// Polach's fx derivative along a creepage direction (the spin balance's Newton slope) is the
+/// derivative of `forces`: central differences at small, saturated and spin-dominated creepages
+/// on the three shapes (not at zero creepage, where Polach's C_jj has a kink). Tolerance 1e-6 relative to the largest |dfx/dlambda| of the case: the
+/// difference's truncation (h^2 f''') and round-off (1e-16 |fx| / h) are both below 1e-8 there.
+#[test]
+fn polach_fx_rate_is_the_derivative_of_its_force() {
+    use fmu_wagons::contact::creep::PolachPoint;
+    let m = material();
+    let states = [
+        (cr(1e-4, -2e-4, 0.01), cr(3e-5, 1e-6, 0.002)),
+        (cr(-3e-3, 1e-3, 0.05), cr(2e-5, -4e-6, 0.0)),
+        (cr(2e-5, 1e-5, 0.8), cr(1e-5, 0.0, 0.01)),
+        (cr(-5e-4, 0.0, 0.0), cr(1e-5, 1e-5, 0.0)),
+    ];
+    for (a, b) in SHAPES {
+        let patch = ContactPatch {
+            a,
+            b,
+            normal_force: LOAD,
+        };
+        let p = PolachPoint::new(&patch, &coeffs(a, b), m.shear_modulus, m.friction);
+        for (c, d) in states {
+            let at = |l: f64| {
+                p.forces(&cr(
+                    c.longitudinal + l * d.longitudinal,
+                    c.lateral + l * d.lateral,
+                    c.spin + l * d.spin,
+                ))
+                .fx
+            };
+            let (f, rate) = p.forces_and_fx_rate(&c, &d);
+            assert_eq!(f, p.forces(&c), "the same forces");
+            let h = 1e-4;
+            let fd = (at(h) - at(-h)) / (2.0 * h);
+            let scale = rate.abs().max(fd.abs());
+            assert!(scale > 0.0, "a case that moves fx: {c:?} {d:?}");
+            assert!(
+                (rate - fd).abs() <= 1e-6 * scale,
+                "a = {a}, b = {b}, cr {c:?} along {d:?}: {rate} vs {fd}"
+            );
+        }
+    }
+}

@@ -637,26 +637,50 @@ impl PolachPoint {
     /// Creep forces at creepages `cr`.
     #[inline]
     pub fn forces(&self, cr: &Creepages) -> CreepForces {
+        self.forces_impl::<false>(cr, &Creepages::default()).0
+    }
+
+    /// [`Self::forces`] at `cr` and the derivative of its `fx` (N) along the creepage
+    /// direction `dcr` (d fx / d lambda at `cr + lambda dcr`, lambda = 0): the exact chain rule
+    /// of the same expressions (within the branch that `cr` lies in), for Newton's method on
+    /// the spin balance.
+    #[inline]
+    pub fn forces_and_fx_rate(&self, cr: &Creepages, dcr: &Creepages) -> (CreepForces, f64) {
+        self.forces_impl::<true>(cr, dcr)
+    }
+
+    #[inline]
+    fn forces_impl<const RATE: bool>(&self, cr: &Creepages, dcr: &Creepages) -> (CreepForces, f64) {
         if !self.active {
-            return CreepForces::default();
+            return (CreepForces::default(), 0.0);
         }
         let (sx, sy, phi) = (cr.longitudinal, cr.lateral, cr.spin);
+        let (dsx, dsy, dphi) = (dcr.longitudinal, dcr.lateral, dcr.spin);
         let sy_spin = sy + phi * self.a;
-        let sy_c = if sy_spin.abs() > sy.abs() {
-            sy_spin
+        let (sy_c, dsy_c) = if sy_spin.abs() > sy.abs() {
+            (sy_spin, dsy + dphi * self.a)
         } else {
-            sy
+            (sy, dsy)
         };
         let s_c = (sx * sx + sy_c * sy_c).sqrt();
         if s_c == 0.0 {
-            return CreepForces::default();
+            return (CreepForces::default(), 0.0);
         }
         let s = (sx * sx + sy * sy).sqrt();
-        let c_jj = if s > 0.0 {
+        let (c_jj, dc_jj) = if s > 0.0 {
             let (u, v) = (self.c11 * sx, self.c22 * sy);
-            (u * u + v * v).sqrt() / s
+            let q = (u * u + v * v).sqrt();
+            let c_jj = q / s;
+            let dc_jj = if RATE {
+                let ds = (sx * dsx + sy * dsy) / s;
+                let dq = (u * self.c11 * dsx + v * self.c22 * dsy) / q;
+                (dq - c_jj * ds) / s
+            } else {
+                0.0
+            };
+            (c_jj, dc_jj)
         } else {
-            self.c22
+            (self.c22, 0.0)
         };
         let eps = self.eps_factor * c_jj * s_c;
         let f = 2.0 * self.mu_n / PI * (eps / (1.0 + eps * eps) + eps.atan());
@@ -667,11 +691,22 @@ impl PolachPoint {
         let km = eps_m * (d * d * d / 3.0 - d * d / 2.0 + 1.0 / 6.0)
             - one_minus_d2 * one_minus_d2.sqrt() / 3.0;
         let fy_spin = self.spin_factor * km * phi / s_c;
-        CreepForces {
+        let forces = CreepForces {
             fx: -f * sx / s_c,
             fy: -f * sy / s_c + fy_spin,
             mz: 0.0,
+        };
+        if !RATE {
+            return (forces, 0.0);
         }
+        let ds_c = (sx * dsx + sy_c * dsy_c) / s_c;
+        let deps = self.eps_factor * (dc_jj * s_c + c_jj * ds_c);
+        // d/d eps of eps / (1 + eps^2) + atan(eps) = 2 / (1 + eps^2)^2
+        let e1 = 1.0 + eps * eps;
+        let df = 2.0 * self.mu_n / PI * 2.0 / (e1 * e1) * deps;
+        // fx = -f sx / s_c
+        let dfx = -(df * sx + f * dsx) / s_c + f * sx * ds_c / (s_c * s_c);
+        (forces, dfx)
     }
 }
 
@@ -964,18 +999,31 @@ impl ContactPointKinematics {
     /// rotated by the lead angle `t` about the axle, which takes `(x, z)` to
     /// `(x cos t - z sin t, x sin t + z cos t)`.
     pub fn frame_in_wheelset(&self) -> ContactFrame {
+        self.frame_and_position().0
+    }
+
+    /// [`Self::frame_in_wheelset`] and [`Self::position_in_wheelset`] together, the lead
+    /// angle's trigonometry once (the step loop needs both of every point several times).
+    #[inline]
+    pub fn frame_and_position(&self) -> (ContactFrame, V3) {
         let (s, c) = self.contact_angle.sin_cos();
         let (st, ct) = self.lead_angle.sin_cos();
+        let position = [
+            self.rolling_radius * st,
+            self.lateral_position,
+            -self.rolling_radius * ct,
+        ];
         let rot = |v: V3| [v[0] * ct - v[2] * st, v[1], v[0] * st + v[2] * ct];
         let sigma = match self.side {
             WheelSide::Left => 1.0,
             WheelSide::Right => -1.0,
         };
-        ContactFrame {
+        let frame = ContactFrame {
             t1: [ct, 0.0, st],
             t2: rot([0.0, c, sigma * s]),
             n: rot([0.0, -sigma * s, c]),
-        }
+        };
+        (frame, position)
     }
 
     /// Position of the contact point relative to the wheelset centre, wheelset axes (m):
@@ -1100,7 +1148,8 @@ pub fn creepage_affine(
     v_min: f64,
 ) -> (Creepages, Creepages) {
     let m = MotionInWheelset::new(motion, v_min);
-    m.creepage_affine(point, &point.frame_in_wheelset())
+    let (frame, rho) = point.frame_and_position();
+    m.creepage_affine(rho, &frame)
 }
 
 /// The wheelset motion in its own axes, shared by all its contact points: the centre's
@@ -1132,13 +1181,8 @@ impl MotionInWheelset {
     }
 
     /// [`creepage_affine`] at a point with its contact frame `f` (wheelset axes).
-    fn creepage_affine(
-        &self,
-        point: &ContactPointKinematics,
-        f: &ContactFrame,
-    ) -> (Creepages, Creepages) {
+    fn creepage_affine(&self, rho: V3, f: &ContactFrame) -> (Creepages, Creepages) {
         let (v, omega0, v_ref) = (self.v, self.omega0, self.v_ref);
-        let rho = point.position_in_wheelset();
         let wr = cross(omega0, rho);
         let slip0 = [v[0] + wr[0], v[1] + wr[1], v[2] + wr[2]];
         // d(slip)/dΩ = e_y × ρ = (ρz, 0, -ρx)
@@ -1296,7 +1340,7 @@ pub fn solve_spin_speed(
     model: &CreepModel,
     out: &mut [PointForces],
 ) -> Result<SpinSolution, CreepError> {
-    solve_spin_impl(points, motion, spin_up_torque, model, None, out)
+    solve_spin_impl(points, None, motion, spin_up_torque, model, None, out)
 }
 
 /// As [`solve_spin_speed`], starting from `guess` (rad/s, e.g. the previous step's Ω): secant
@@ -1312,11 +1356,35 @@ pub fn solve_spin_speed_near(
     out: &mut [PointForces],
 ) -> Result<SpinSolution, CreepError> {
     let guess = guess.is_finite().then_some(guess);
-    solve_spin_impl(points, motion, spin_up_torque, model, guess, out)
+    solve_spin_impl(points, None, motion, spin_up_torque, model, guess, out)
+}
+
+/// [`solve_spin_speed_near`] with each point's [`ContactPointKinematics::frame_and_position`]
+/// already at hand (`geometry[i]` of `points[i]`; the wheelset model computes them once).
+pub(crate) fn solve_spin_speed_near_with(
+    points: &[ContactPointKinematics],
+    geometry: &[(ContactFrame, V3)],
+    motion: &WheelsetMotion,
+    spin_up_torque: f64,
+    model: &CreepModel,
+    guess: f64,
+    out: &mut [PointForces],
+) -> Result<SpinSolution, CreepError> {
+    let guess = guess.is_finite().then_some(guess);
+    solve_spin_impl(
+        points,
+        Some(geometry),
+        motion,
+        spin_up_torque,
+        model,
+        guess,
+        out,
+    )
 }
 
 fn solve_spin_impl(
     points: &[ContactPointKinematics],
+    geometry: Option<&[(ContactFrame, V3)]>,
     motion: &WheelsetMotion,
     spin_up_torque: f64,
     model: &CreepModel,
@@ -1324,11 +1392,11 @@ fn solve_spin_impl(
     out: &mut [PointForces],
 ) -> Result<SpinSolution, CreepError> {
     let n = points.len();
-    if n == 0 || n > MAX_POINTS || out.len() != n {
+    if n == 0 || n > MAX_POINTS || out.len() != n || geometry.is_some_and(|g| g.len() != n) {
         return Err(CreepError::Input {
             name: "contact points",
             value: n as f64,
-            why: "need 1..=4 points and an output slice of the same length",
+            why: "need 1..=4 points and an output slice (and geometry) of the same length",
         });
     }
     if !spin_up_torque.is_finite() {
@@ -1362,8 +1430,11 @@ fn solve_spin_impl(
     let mut any_load = false;
     let motion_w = MotionInWheelset::new(motion, model.v_min);
     for (i, p) in points.iter().enumerate() {
-        let frame = p.frame_in_wheelset();
-        let (b0, s0) = motion_w.creepage_affine(p, &frame);
+        let (frame, rho) = match geometry {
+            Some(g) => g[i],
+            None => p.frame_and_position(),
+        };
+        let (b0, s0) = motion_w.creepage_affine(rho, &frame);
         base[i] = b0;
         slope[i] = s0;
         patch[i] = p.patch();
@@ -1380,9 +1451,12 @@ fn solve_spin_impl(
         any_load |= patch[i].active();
     }
     let mut evaluations = 0;
-    let mut residual = |w: f64, out: &mut [PointForces]| {
+    // The torque residual at Ω and, with `rate` (Polach only), its derivative dR/dΩ (the
+    // creepages are affine in Ω, so dR/dΩ = -Σ r dfx/dλ along the slope; Polach has no mz).
+    let mut residual_rate = |w: f64, out: &mut [PointForces], rate: bool| {
         evaluations += 1;
         let mut total = 0.0;
+        let mut total_rate = 0.0;
         for i in 0..n {
             let cr = Creepages {
                 longitudinal: base[i].longitudinal + w * slope[i].longitudinal,
@@ -1390,7 +1464,13 @@ fn solve_spin_impl(
                 spin: base[i].spin + w * slope[i].spin,
             };
             let f = if is_polach {
-                prepared[i].forces(&cr)
+                if rate {
+                    let (f, dfx) = prepared[i].forces_and_fx_rate(&cr, &slope[i]);
+                    total_rate -= points[i].rolling_radius * dfx;
+                    f
+                } else {
+                    prepared[i].forces(&cr)
+                }
             } else {
                 model.forces_with(&patch[i], &cr, &coef[i])
             };
@@ -1402,13 +1482,13 @@ fn solve_spin_impl(
             };
             total += t;
         }
-        total - spin_up_torque
+        (total - spin_up_torque, total_rate)
     };
     if !any_load {
         // No load: nothing constrains the spin; take mean rolling (a wheel in the air keeps its
         // speed in reality; the wagon model never has a whole wheelset in the air).
         let w = 0.5 * (w_lo + w_hi);
-        let r = residual(w, out);
+        let r = residual_rate(w, out, false).0;
         return Ok(SpinSolution {
             spin_speed: w,
             residual: r,
@@ -1442,20 +1522,43 @@ fn solve_spin_impl(
                 .iter()
                 .map(|p| p.normal_force * p.rolling_radius)
                 .sum::<f64>();
-        let (mut w0, mut r0) = (g, residual(g, out));
-        if r0.abs() <= torque_tol {
+        let (r_guess, rate_guess) = residual_rate(g, out, is_polach);
+        if r_guess.abs() <= torque_tol {
             return Ok(SpinSolution {
                 spin_speed: g,
-                residual: r0,
+                residual: r_guess,
                 evaluations,
             });
         }
+        if is_polach {
+            // Newton's method with Polach's exact derivative: from a warm start it meets the
+            // same acceptance (step below tol or residual below torque_tol) in one or two
+            // steps where the secant needs a probe and two or three; a non-decreasing slope
+            // (not expected: the residual decreases in Ω) falls back to the secant below.
+            let (mut w0, mut r0, mut d0) = (g, r_guess, rate_guess);
+            for _ in 0..8 {
+                if !(d0 < 0.0 && d0.is_finite()) {
+                    break;
+                }
+                let w1 = w0 - r0 / d0;
+                let (r1, d1) = residual_rate(w1, out, true); // leaves `out` at w1
+                if ((w1 - w0).abs() <= tol || r1.abs() <= torque_tol) && r1.is_finite() {
+                    return Ok(SpinSolution {
+                        spin_speed: w1,
+                        residual: r1,
+                        evaluations,
+                    });
+                }
+                (w0, r0, d0) = (w1, r1, d1);
+            }
+        }
+        let (mut w0, mut r0) = (g, r_guess);
         let mut w1 = g + if r0 > 0.0 {
             1e-7 * scale
         } else {
             -1e-7 * scale
         };
-        let mut r1 = residual(w1, out);
+        let mut r1 = residual_rate(w1, out, false).0;
         for _ in 0..8 {
             let slope = (r1 - r0) / (w1 - w0);
             if !(slope < 0.0 && slope.is_finite()) || r1 == 0.0 {
@@ -1464,7 +1567,7 @@ fn solve_spin_impl(
             let w2 = w1 - r1 / slope;
             (w0, r0) = (w1, r1);
             w1 = w2;
-            r1 = residual(w1, out); // leaves `out` at w1
+            r1 = residual_rate(w1, out, false).0; // leaves `out` at w1
             if ((w1 - w0).abs() <= tol || r1.abs() <= torque_tol) && r1.is_finite() {
                 return Ok(SpinSolution {
                     spin_speed: w1,
@@ -1473,7 +1576,7 @@ fn solve_spin_impl(
                 });
             }
         }
-        let r_g = residual(g, out);
+        let r_g = residual_rate(g, out, false).0;
         let mut step = 1e-7 * scale;
         (lo, hi, r_lo, r_hi) = (g, g, r_g, r_g);
         let mut tries = 0;
@@ -1484,18 +1587,18 @@ fn solve_spin_impl(
             }
             if r_g > 0.0 {
                 hi = g + step;
-                r_hi = residual(hi, out);
+                r_hi = residual_rate(hi, out, false).0;
             } else {
                 lo = g - step;
-                r_lo = residual(lo, out);
+                r_lo = residual_rate(lo, out, false).0;
             }
             step *= 10.0;
         }
     } else {
         let mut margin = 1e-4 * scale;
         (lo, hi) = (w_lo - margin, w_hi + margin);
-        r_lo = residual(lo, out);
-        r_hi = residual(hi, out);
+        r_lo = residual_rate(lo, out, false).0;
+        r_hi = residual_rate(hi, out, false).0;
         let mut tries = 0;
         while !(r_lo >= 0.0 && r_hi <= 0.0) {
             tries += 1;
@@ -1505,18 +1608,26 @@ fn solve_spin_impl(
             margin *= 2.0;
             if r_lo < 0.0 {
                 lo = w_lo - margin;
-                r_lo = residual(lo, out);
+                r_lo = residual_rate(lo, out, false).0;
             }
             if r_hi > 0.0 {
                 hi = w_hi + margin;
-                r_hi = residual(hi, out);
+                r_hi = residual_rate(hi, out, false).0;
             }
         }
     }
-    let w = brent(|w| residual(w, out), lo, hi, r_lo, r_hi, tol, 200)
-        .map_err(|e| CreepError::Spin(format!("root finder failed: {e:?}")))?;
+    let w = brent(
+        |w| residual_rate(w, out, false).0,
+        lo,
+        hi,
+        r_lo,
+        r_hi,
+        tol,
+        200,
+    )
+    .map_err(|e| CreepError::Spin(format!("root finder failed: {e:?}")))?;
     // Leave `out` at the solution.
-    let r = residual(w, out);
+    let r = residual_rate(w, out, false).0;
     Ok(SpinSolution {
         spin_speed: w,
         residual: r,

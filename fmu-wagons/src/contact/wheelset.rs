@@ -15,7 +15,7 @@
 //!    curvature bounded below by the gap function's width, [`lateral_relative_curvature`]:
 //!    conformal points never fail);
 //! 4. creepages at the led contact point, Polach or FASTSIM, the spin speed from the axle-torque
-//!    balance warm-started from the last step ([`solve_spin_speed_near`]);
+//!    balance warm-started from the last step ([`super::creep::solve_spin_speed_near`]);
 //! 5. resultants in the track axes: the total force, its moment about the wheelset centre, and
 //!    per wheel Y and Q.
 //!
@@ -31,9 +31,9 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use super::creep::{
-    check_motion, solve_spin_speed_near, ContactMaterial, ContactPointKinematics, CreepError,
-    CreepForces, CreepLaw, CreepModel, Creepages, KalkerTable, PointForces, WheelSide,
-    WheelsetMotion, MAX_POINTS,
+    check_motion, solve_spin_speed_near_with, ContactFrame, ContactMaterial,
+    ContactPointKinematics, CreepError, CreepForces, CreepLaw, CreepModel, Creepages, KalkerTable,
+    PointForces, WheelSide, WheelsetMotion, MAX_POINTS,
 };
 use super::geometry::{
     ContactTable, GeometryError, LookupError, SearchSettings, Side, TableSettings, TrackWheelset,
@@ -397,6 +397,15 @@ impl WheelsetContactModel {
             semi_axes: [0.0; 2],
             normal_force: 0.0,
         }; MAX_POINTS];
+        // each loaded point's contact frame and position in the wheelset axes (computed once)
+        let mut geometry = [(
+            ContactFrame {
+                t1: [0.0; 3],
+                t2: [0.0; 3],
+                n: [0.0; 3],
+            },
+            [0.0; 3],
+        ); MAX_POINTS];
         // (wheel index, point index) of each loaded point
         let mut owner = [(0usize, 0usize); MAX_POINTS];
         let mut n_loaded = 0;
@@ -449,9 +458,10 @@ impl WheelsetContactModel {
                 };
                 // Normal damping from the approach rate: the velocity of the wheelset's point
                 // across the rail (y, z: motion along the uniform rail changes no approach).
-                let pk = &kin[n_loaded];
-                let rho = to_track(pk.position_in_wheelset());
-                let nrm = to_track(pk.frame_in_wheelset().n);
+                let (frame, position) = kin[n_loaded].frame_and_position();
+                geometry[n_loaded] = (frame, position);
+                let rho = to_track(position);
+                let nrm = to_track(frame.n);
                 let vy =
                     motion.lateral_velocity + motion.yaw_rate * rho[0] - motion.roll_rate * rho[2];
                 let vz = motion.vertical_velocity + motion.roll_rate * rho[1];
@@ -474,8 +484,9 @@ impl WheelsetContactModel {
             return Ok(out);
         }
         let mut pf = [PointForces::default(); MAX_POINTS];
-        let sol = solve_spin_speed_near(
+        let sol = solve_spin_speed_near_with(
             &kin[..n_loaded],
+            &geometry[..n_loaded],
             &motion,
             spin_up_torque,
             &self.creep,
@@ -486,14 +497,14 @@ impl WheelsetContactModel {
         for i in 0..n_loaded {
             let (w, k) = owner[i];
             // N n + fx t1 + fy t2 and the spin moment mz n (as `resultant_in_track`)
-            let fr = kin[i].frame_in_wheelset();
+            let (fr, rho) = &geometry[i];
             let (q, cf) = (kin[i].normal_force, pf[i].forces);
             let fw: [f64; 3] =
                 std::array::from_fn(|j| q * fr.n[j] + cf.fx * fr.t1[j] + cf.fy * fr.t2[j]);
             let force = to_track(fw);
             let n = to_track(fr.n);
             let spin_moment = [cf.mz * n[0], cf.mz * n[1], cf.mz * n[2]];
-            let position = to_track(kin[i].position_in_wheelset());
+            let position = to_track(*rho);
             let m = cross(position, force);
             for j in 0..3 {
                 out.force[j] += force[j];

@@ -20,9 +20,12 @@
 //! projection on the coordinates (Kane) gives the body's own mass matrix
 //! `M = m A_t^T A_t + A_r^T I A_r` and right-hand side
 //! `A_t^T (F - m b_t) + A_r^T (M_b - I b_r - omega x I omega_abs)`: one 6 x 6 (5 x 5) system per
-//! body, since every body has its own coordinates.
+//! body, since every body has its own coordinates. `A = [A_t; A_r]` is square (a wheelset:
+//! without the axle row and the pitch column) and invertible, so the system is solved as
+//! `A q'' = W^-1 r` (W = diag(m, m, m, I)), which is triangular up to the 3 x 3 matrix E of the
+//! Euler-angle rates: no mass matrix is formed.
 
-use nalgebra::{Matrix3, Matrix6, SMatrix, Vector3, Vector6};
+use nalgebra::{Matrix3, SMatrix, Vector3};
 
 use crate::track::Frame;
 
@@ -88,13 +91,19 @@ pub struct BodyKinematics {
     pub angular_velocity: Vector3<f64>,
     /// The rate of the body's arc length, ds/dt, m/s.
     pub s_rate: f64,
+    /// Velocity of the centre of mass in the body's track axes, m/s.
+    velocity_track: Vector3<f64>,
     /// The same in body axes.
     omega_body: Vector3<f64>,
-    /// Translational Jacobian (track axes) and bias.
-    a_t: SMatrix<f64, 3, 6>,
+    /// The translational Jacobian (track axes) `A_t = [e_x + Omega x p, e_y, e_z, 0, 0, 0]`,
+    /// kept as its one varying column's `Omega x p`, and the bias `b_t`.
+    lever: Vector3<f64>,
     b_t: Vector3<f64>,
-    /// Rotational Jacobian (body axes) and bias.
-    a_r: SMatrix<f64, 3, 6>,
+    /// The rotational Jacobian (body axes) `A_r = [R_b^T Omega, 0, 0, E]`, kept as its first
+    /// column and the trigonometry of E (sin, cos of roll and pitch), and the bias `b_r`.
+    omega_frame_body: Vector3<f64>,
+    roll_sin_cos: (f64, f64),
+    pitch_sin_cos: (f64, f64),
     b_r: Vector3<f64>,
 }
 
@@ -109,16 +118,18 @@ impl BodyKinematics {
         let om = frame.omega;
         let ex = Vector3::x();
 
-        let rb = relative_rotation(q[slot::ROLL], q[slot::PITCH], q[slot::YAW]);
+        // The trigonometry of the relative rotation once, shared by R_b and E.
+        let (sr, cr) = q[slot::ROLL].sin_cos();
+        let (sp, cp) = q[slot::PITCH].sin_cos();
+        let rb = rotation_from_sin_cos((sr, cr), (sp, cp), q[slot::YAW].sin_cos());
         let rotation = frame.rotation * rb;
         let position = frame.to_global(&p);
-        let w = ex * sd + om.cross(&p) * sd + pdot;
+        let lever = om.cross(&p);
+        let w = ex * sd + lever * sd + pdot;
         let velocity = frame.rotation * w;
 
         // Columns of E (body axes): roll about body x, pitch about the once-rolled y, yaw about
         // the frame's z seen in body axes.
-        let (sr, cr) = q[slot::ROLL].sin_cos();
-        let (sp, cp) = q[slot::PITCH].sin_cos();
         let c1 = Vector3::x();
         let c2 = Vector3::new(0.0, cr, -sr);
         let c3 = Vector3::new(-sp, sr * cp, cr * cp);
@@ -126,18 +137,9 @@ impl BodyKinematics {
         let om_b = rb.transpose() * om;
         let omega_body = om_b * sd + omega_rel;
 
-        let mut a_t = SMatrix::<f64, 3, 6>::zeros();
-        a_t.set_column(slot::S, &(ex + om.cross(&p)));
-        a_t[(1, slot::Y)] = 1.0;
-        a_t[(2, slot::Z)] = 1.0;
-        let b_t = (frame.omega_rate.cross(&p) + om.cross(&ex) + om.cross(&om.cross(&p))) * sd * sd
+        let b_t = (frame.omega_rate.cross(&p) + om.cross(&ex) + om.cross(&lever)) * sd * sd
             + om.cross(&pdot) * (2.0 * sd);
 
-        let mut a_r = SMatrix::<f64, 3, 6>::zeros();
-        a_r.set_column(slot::S, &om_b);
-        a_r.set_column(slot::ROLL, &c1);
-        a_r.set_column(slot::PITCH, &c2);
-        a_r.set_column(slot::YAW, &c3);
         let c2_dot = Vector3::new(0.0, -sr, -cr) * rd;
         let c3_dot =
             Vector3::new(0.0, cr * cp, -sr * cp) * rd + Vector3::new(-cp, -sr * sp, -cr * sp) * pd;
@@ -152,12 +154,37 @@ impl BodyKinematics {
             velocity,
             angular_velocity: rotation * omega_body,
             s_rate: sd,
+            velocity_track: w,
             omega_body,
-            a_t,
+            lever,
             b_t,
-            a_r,
+            omega_frame_body: om_b,
+            roll_sin_cos: (sr, cr),
+            pitch_sin_cos: (sp, cp),
             b_r,
         }
+    }
+
+    /// The Jacobians `(A_t, A_r)` of the absolute acceleration (track axes) and angular
+    /// acceleration (body axes) in the coordinates' second derivatives (6-slot layout).
+    pub fn jacobians(&self) -> (SMatrix<f64, 3, 6>, SMatrix<f64, 3, 6>) {
+        let (sr, cr) = self.roll_sin_cos;
+        let (sp, cp) = self.pitch_sin_cos;
+        let mut a_t = SMatrix::<f64, 3, 6>::zeros();
+        a_t.set_column(slot::S, &(Vector3::x() + self.lever));
+        a_t[(1, slot::Y)] = 1.0;
+        a_t[(2, slot::Z)] = 1.0;
+        let mut a_r = SMatrix::<f64, 3, 6>::zeros();
+        a_r.set_column(slot::S, &self.omega_frame_body);
+        a_r.set_column(slot::ROLL, &Vector3::x());
+        a_r.set_column(slot::PITCH, &Vector3::new(0.0, cr, -sr));
+        a_r.set_column(slot::YAW, &Vector3::new(-sp, sr * cp, cr * cp));
+        (a_t, a_r)
+    }
+
+    /// The biases `(b_t, b_r)`: `a = A_t q'' + b_t`, `omega_b' = A_r q'' + b_r`.
+    pub fn biases(&self) -> (Vector3<f64>, Vector3<f64>) {
+        (self.b_t, self.b_r)
     }
 
     /// Global position of a body-fixed point `r` (body axes, from the centre of mass), m.
@@ -175,7 +202,7 @@ impl BodyKinematics {
     /// Absolute velocity of the centre of mass in the body's track axes, m/s.
     #[inline]
     pub fn track_velocity(&self) -> Vector3<f64> {
-        self.frame.rotation.transpose() * self.velocity
+        self.velocity_track
     }
 
     /// Absolute angular velocity in the body's track axes, rad/s.
@@ -204,39 +231,49 @@ impl BodyKinematics {
         let mut omega_abs = self.omega_body;
         omega_abs.y += spin;
         let h = i.component_mul(&omega_abs);
-        let mut res_r = m_b - i.component_mul(&self.b_r) - self.omega_body.cross(&h);
-        let mut a_r = self.a_r;
-        if joint == Joint::Wheelset {
-            // The axle row is the spin equation, satisfied by the spin balance.
-            res_r.y = 0.0;
-            a_r.row_mut(1).fill(0.0);
-        }
-        let res_t = f_t - self.b_t * m;
-        let mut mass: Matrix6<f64> = self.a_t.transpose() * self.a_t * m;
-        let ia = SMatrix::<f64, 3, 6>::from_fn(|r, c| i[r] * a_r[(r, c)]);
-        mass += a_r.transpose() * ia;
-        let mut rhs: Vector6<f64> = self.a_t.transpose() * res_t + a_r.transpose() * res_r;
-        if joint == Joint::Wheelset {
-            mass.row_mut(slot::PITCH).fill(0.0);
-            mass.column_mut(slot::PITCH).fill(0.0);
-            mass[(slot::PITCH, slot::PITCH)] = 1.0;
-            rhs[slot::PITCH] = 0.0;
-        }
-        let sol = match mass.cholesky() {
-            Some(ch) => ch.solve(&rhs),
-            // The mass matrix is positive definite for any finite state with positive inertia;
-            // a failure means a non-finite state, which the caller detects in the result.
-            None => Vector6::repeat(f64::NAN),
+        let res_r = m_b - i.component_mul(&self.b_r) - self.omega_body.cross(&h);
+        // Kane's equations A^T (W A q'' - r) = 0 with A = [A_t; A_r] (a wheelset: without the
+        // axle row and the pitch column) square and invertible: they are A q'' = W^-1 r, the
+        // Newton-Euler equations of the body, and A is triangular up to E (3 x 3, closed-form
+        // inverse), so no mass matrix is formed or factorised.
+        // Translation: (1 + lever_x) s'' = a_x, y'' + lever_y s'' = a_y, z'' + lever_z s'' = a_z.
+        let acc = f_t / m - self.b_t;
+        let sdd = acc.x / (1.0 + self.lever.x);
+        let ydd = acc.y - self.lever.y * sdd;
+        let zdd = acc.z - self.lever.z * sdd;
+        // Rotation: E [roll'', pitch'', yaw''] = I^-1 res_r - (R_b^T Omega) s'' = d, with E's
+        // columns (1, 0, 0), (0, cr, -sr), (-sp, sr cp, cr cp).
+        let d = res_r.component_div(&i) - self.omega_frame_body * sdd;
+        let (sr, cr) = self.roll_sin_cos;
+        let (sp, cp) = self.pitch_sin_cos;
+        let (roll, pitch, yaw) = match joint {
+            Joint::Free => {
+                let yaw = (sr * d.y + cr * d.z) / cp;
+                (d.x + sp * yaw, cr * d.y - sr * d.z, yaw)
+            }
+            Joint::Wheelset => {
+                // The axle row is the spin equation, satisfied by the spin balance; pitch is
+                // not a coordinate (sp = 0, cp = 1).
+                let yaw = d.z / (cr * cp);
+                (d.x + sp * yaw, 0.0, yaw)
+            }
         };
-        [sol[0], sol[1], sol[2], sol[3], sol[4], sol[5]]
+        [sdd, ydd, zdd, roll, pitch, yaw]
     }
 }
 
 /// `Rz(yaw) Ry(pitch) Rx(roll)`: body -> track.
 pub fn relative_rotation(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
-    let (sr, cr) = roll.sin_cos();
-    let (sp, cp) = pitch.sin_cos();
-    let (sy, cy) = yaw.sin_cos();
+    rotation_from_sin_cos(roll.sin_cos(), pitch.sin_cos(), yaw.sin_cos())
+}
+
+/// [`relative_rotation`] from the (sin, cos) of roll, pitch and yaw.
+#[inline]
+fn rotation_from_sin_cos(
+    (sr, cr): (f64, f64),
+    (sp, cp): (f64, f64),
+    (sy, cy): (f64, f64),
+) -> Matrix3<f64> {
     Matrix3::new(
         cy * cp,
         cy * sp * sr - sy * cr,
@@ -253,6 +290,7 @@ pub fn relative_rotation(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::{Matrix6, Vector6};
 
     fn inertia() -> Inertia {
         Inertia {
@@ -325,12 +363,12 @@ mod tests {
         assert!((w_fd - k0.angular_velocity).norm() < 1e-7);
         // Acceleration in track axes: R_f^T d(velocity)/dt.
         let (_, _, a) = traj(t);
-        let a_model = k0.a_t * Vector6::from_column_slice(&a) + k0.b_t;
+        let a_model = k0.jacobians().0 * Vector6::from_column_slice(&a) + k0.b_t;
         let acc_fd = k0.frame.rotation.transpose() * (kp.velocity - km.velocity) / (2.0 * dt);
         assert!((a_model - acc_fd).norm() < 1e-5, "{a_model} vs {acc_fd}");
         // Angular acceleration in body axes: R^T d(omega_global)/dt (the same as the body-axes
         // derivative of omega_body, since omega x omega = 0).
-        let alpha_model = k0.a_r * Vector6::from_column_slice(&a) + k0.b_r;
+        let alpha_model = k0.jacobians().1 * Vector6::from_column_slice(&a) + k0.b_r;
         let alpha_fd =
             k0.rotation.transpose() * (kp.angular_velocity - km.angular_velocity) / (2.0 * dt);
         assert!(
@@ -412,5 +450,68 @@ mod tests {
             spin,
         );
         assert!((acc[slot::ROLL] - yaw_rate * iw.moments.y * spin / iw.moments.x).abs() < 1e-12);
+    }
+
+    /// The direct solve A q'' = W^-1 r is Kane's system M q'' = A^T r with M = A^T W A formed
+    /// and factorised (as the model did before), at a general state of a free body and of a
+    /// wheelset in a canted transition: equal to round-off (1e-9 relative: the mass matrix
+    /// squares A's condition, about 1e2 here).
+    #[test]
+    fn direct_solve_equals_kanes_mass_matrix_solve() {
+        let mut f = Frame::circle(30.0, 1.0 / 250.0, 0.09);
+        f.omega_rate = Vector3::new(2e-5, -1e-6, 3e-5);
+        let q = [30.0, 0.012, -0.004, 0.03, -0.02, 0.015];
+        let u = [17.0, 0.05, -0.02, 0.1, 0.07, -0.04];
+        let force = Vector3::new(1.2e4, -3.4e4, 2.1e4);
+        let moment = Vector3::new(-5.0e3, 2.2e3, 7.1e3);
+        for joint in [Joint::Free, Joint::Wheelset] {
+            let (mut q, mut u) = (q, u);
+            let spin = if joint == Joint::Wheelset {
+                q[slot::PITCH] = 0.0;
+                u[slot::PITCH] = 0.0;
+                35.0
+            } else {
+                0.0
+            };
+            let kin = BodyKinematics::new(&f, &q, &u);
+            let i = inertia();
+            let direct = kin.accelerations(joint, &i, &force, &moment, spin);
+            // Kane's system, formed
+            let (a_t, mut a_r) = kin.jacobians();
+            let (b_t, b_r) = kin.biases();
+            let f_t = f.rotation.transpose() * force;
+            let m_b = kin.rotation.transpose() * moment;
+            let mut omega_abs = kin.omega_body;
+            omega_abs.y += spin;
+            let mut res_r = m_b
+                - i.moments.component_mul(&b_r)
+                - kin.omega_body.cross(&i.moments.component_mul(&omega_abs));
+            if joint == Joint::Wheelset {
+                res_r.y = 0.0;
+                a_r.row_mut(1).fill(0.0);
+            }
+            let mut mass: Matrix6<f64> = a_t.transpose() * a_t * i.mass
+                + a_r.transpose()
+                    * SMatrix::<f64, 3, 6>::from_fn(|r, c| i.moments[r] * a_r[(r, c)]);
+            let mut rhs: Vector6<f64> =
+                a_t.transpose() * (f_t - b_t * i.mass) + a_r.transpose() * res_r;
+            if joint == Joint::Wheelset {
+                mass.row_mut(slot::PITCH).fill(0.0);
+                mass.column_mut(slot::PITCH).fill(0.0);
+                mass[(slot::PITCH, slot::PITCH)] = 1.0;
+                rhs[slot::PITCH] = 0.0;
+            }
+            let kane = mass.cholesky().expect("positive definite").solve(&rhs);
+            let scale = kane.amax();
+            assert!(scale > 1.0, "a meaningful case: {kane}");
+            for k in 0..6 {
+                assert!(
+                    (direct[k] - kane[k]).abs() <= 1e-9 * scale,
+                    "{joint:?} slot {k}: {} vs {}",
+                    direct[k],
+                    kane[k]
+                );
+            }
+        }
     }
 }

@@ -231,6 +231,8 @@ pub struct WagonGroup {
     pivot_hints: [RouteHint; 2],
     curv_hints: Vec<[u32; 2]>,
     kin: Vec<BodyKinematics>,
+    /// Every body's coordinates of the evaluation (6-slot layout).
+    coords: Vec<[f64; 6]>,
     force: Vec<Vector3<f64>>,
     moment: Vec<Vector3<f64>>,
     /// Per wheelset, the rail forces of the last evaluation.
@@ -262,17 +264,6 @@ fn frame_from_route(s: f64, k: &fmu_ltd::route::FrameKinematics) -> Frame {
         cant_angle: k.cant_angle,
         grade: k.grade,
     }
-}
-
-/// Small rotation vector of the relative rotation `R` (axial vector of its skew part; exact to
-/// O(theta^3), far below the elements' resolution at the group's angles of a few 10 mrad).
-#[inline]
-fn small_rotation(r: &Matrix3<f64>) -> Vector3<f64> {
-    Vector3::new(
-        0.5 * (r[(2, 1)] - r[(1, 2)]),
-        0.5 * (r[(0, 2)] - r[(2, 0)]),
-        0.5 * (r[(1, 0)] - r[(0, 1)]),
-    )
 }
 
 impl WagonGroup {
@@ -463,6 +454,7 @@ impl WagonGroup {
             pivot_hints: [RouteHint::default(), RouteHint::default()],
             curv_hints: vec![[0, 0]; WAGONS],
             kin: Vec::with_capacity(n_bodies),
+            coords: vec![[0.0; 6]; n_bodies],
             force: vec![Vector3::zeros(); n_bodies],
             moment: vec![Vector3::zeros(); n_bodies],
             wheel_forces: vec![WheelsetForces::default(); WHEELSETS],
@@ -582,7 +574,7 @@ impl WagonGroup {
                     self.bodies[l.b].describe(self.front_wagon),
                     self.bodies[l.a].describe(self.front_wagon)
                 ),
-                -self.relative(l).displacement,
+                -self.relative(l).0.displacement,
             ));
         }
         for l in &self.springs {
@@ -591,7 +583,7 @@ impl WagonGroup {
                     "spring nest {}",
                     self.bodies[l.a].describe(self.front_wagon)
                 ),
-                self.relative(l).displacement,
+                self.relative(l).0.displacement,
             ));
         }
         out
@@ -666,32 +658,50 @@ impl WagonGroup {
         &self.kin
     }
 
-    /// The relative motion of link `l`'s body B to body A at its point.
+    /// The relative motion of link `l`'s body B to body A at its point, and B's arm to the
+    /// point (global axes, m; for [`WagonGroup::apply`]).
     #[inline]
-    fn relative<E>(&self, l: &Link<E>) -> RelativeMotion {
+    fn relative<E>(&self, l: &Link<E>) -> (RelativeMotion, Vector3<f64>) {
         let (ka, kb) = (&self.kin[l.a], &self.kin[l.b]);
-        let pa = ka.point(&l.ra);
-        let pb = kb.point(&l.rb);
+        // Each body's arm to the point once (position, velocity and the reaction's lever).
+        let arm_a = ka.rotation * l.ra;
+        let arm_b = kb.rotation * l.rb;
+        let pa = ka.position + arm_a;
+        let pb = kb.position + arm_b;
+        let va = ka.velocity + ka.angular_velocity.cross(&arm_a);
+        let vb = kb.velocity + kb.angular_velocity.cross(&arm_b);
         let rt = ka.rotation.transpose();
         let displacement = rt * (pb - pa);
         let omega_a = rt * ka.angular_velocity;
-        let velocity = rt * (kb.point_velocity(&l.rb) - ka.point_velocity(&l.ra))
-            - omega_a.cross(&displacement);
-        RelativeMotion {
-            displacement,
-            velocity,
-            rotation: small_rotation(&(rt * kb.rotation)),
-            angular_velocity: rt * (kb.angular_velocity - ka.angular_velocity),
-        }
+        let velocity = rt * (vb - va) - omega_a.cross(&displacement);
+        // The small rotation vector of B relative to A: the axial vector of the skew part of
+        // A^T B (exact to O(theta^3), far below the elements' resolution at the group's angles
+        // of a few 10 mrad); only its off-diagonal entries are formed, column dot column.
+        let (ra, rb) = (&ka.rotation, &kb.rotation);
+        let entry = |i: usize, j: usize| ra.column(i).dot(&rb.column(j));
+        let rotation = Vector3::new(
+            0.5 * (entry(2, 1) - entry(1, 2)),
+            0.5 * (entry(0, 2) - entry(2, 0)),
+            0.5 * (entry(1, 0) - entry(0, 1)),
+        );
+        (
+            RelativeMotion {
+                displacement,
+                velocity,
+                rotation,
+                angular_velocity: rt * (kb.angular_velocity - ka.angular_velocity),
+            },
+            arm_b,
+        )
     }
 
-    /// Apply a wrench (in A's axes) to B at its point and the opposite to A at its point.
+    /// Apply a wrench (in A's axes) to B at its point (arm `arm_b` from B's centre of mass,
+    /// global axes) and the opposite to A at the same point.
     #[inline]
-    fn apply<E>(&mut self, l: &Link<E>, w: &Wrench) {
+    fn apply<E>(&mut self, l: &Link<E>, arm_b: &Vector3<f64>, w: &Wrench) {
         let ra = self.kin[l.a].rotation;
         let f = ra * w.force;
         let m = ra * w.moment;
-        let arm_b = self.kin[l.b].rotation * l.rb;
         // The reaction acts at the same point as the action (B's), so the pair carries no
         // spurious couple (P_B - P_A) x f when the element is deflected.
         let arm_a = self.kin[l.b].position + arm_b - self.kin[l.a].position;
@@ -732,6 +742,7 @@ impl WagonGroup {
                 .kinematics_hinted(q6[slot::S], &mut self.hints[i]);
             let frame = frame_from_route(q6[slot::S], &k);
             self.kin.push(BodyKinematics::new(&frame, &q6, &u6));
+            self.coords[i] = q6;
             self.force[i] = Vector3::new(0.0, 0.0, -self.bodies[i].inertia.mass * self.gravity);
             self.moment[i] = Vector3::zeros();
         }
@@ -804,28 +815,28 @@ impl WagonGroup {
             SuspensionKind::Wedges => {
                 let wedges = std::mem::take(&mut self.wedges);
                 for (k, l) in wedges.iter().enumerate() {
-                    let m = self.relative(l);
+                    let (m, arm) = self.relative(l);
                     let (w, trial) = if self.friction {
                         l.element.evaluate(&self.wedge_state[k], &m)
                     } else {
                         self.wedges_free[k].evaluate(&self.wedge_state[k], &m)
                     };
                     self.wedge_trial[k] = trial;
-                    self.apply(l, &w);
+                    self.apply(l, &arm, &w);
                 }
                 self.wedges = wedges;
             }
             SuspensionKind::Plates => {
                 let plates = std::mem::take(&mut self.plates);
                 for (k, l) in plates.iter().enumerate() {
-                    let m = self.relative(l);
+                    let (m, arm) = self.relative(l);
                     // The plate's friction stays on in the static solve (the carbody was set
                     // down centred and friction holds it there): without it the carbody's
                     // lateral, yaw and longitudinal positions within the rim clearance would be
                     // undetermined.
                     let (w, trial) = l.element.evaluate(&self.plate_state[k], &m);
                     self.plate_trial[k] = trial;
-                    self.apply(l, &w);
+                    self.apply(l, &arm, &w);
                 }
                 self.plates = plates;
             }
@@ -839,8 +850,9 @@ impl WagonGroup {
         wrench: impl Fn(&E, &RelativeMotion) -> Wrench,
     ) {
         for l in links {
-            let w = wrench(&l.element, &self.relative(l));
-            self.apply(l, &w);
+            let (m, arm) = self.relative(l);
+            let w = wrench(&l.element, &m);
+            self.apply(l, &arm, &w);
         }
     }
 
@@ -849,12 +861,11 @@ impl WagonGroup {
         for k in 0..self.wheelsets.len() {
             let ws = self.wheelsets[k];
             let kin = &self.kin[ws.body];
-            let p = kin.frame.rotation.transpose() * (kin.position - kin.frame.position);
-            // The pose is the wheelset's own coordinates; recover roll and yaw from its
-            // rotation relative to the frame (R_b = Rz(yaw) Rx(roll)).
-            let rb = kin.frame.rotation.transpose() * kin.rotation;
-            let roll = rb[(2, 1)].atan2(rb[(2, 2)]);
-            let yaw = (-rb[(0, 1)]).atan2(rb[(1, 1)]);
+            // The pose is the wheelset's own coordinates (offsets in its frame, R_b = Rz(yaw)
+            // Rx(roll)): taken as they are, not recovered from the global pose.
+            let q6 = &self.coords[ws.body];
+            let p = Vector3::new(0.0, q6[slot::Y], q6[slot::Z]);
+            let (roll, yaw) = (q6[slot::ROLL], q6[slot::YAW]);
             let pose = WheelsetPose {
                 y: p.y,
                 z: p.z,
