@@ -73,18 +73,26 @@ const NODE_MAX_SPACING: f64 = 10.0;
 /// below a^12 / 12! = 2e-21 for a = 0.1.
 #[inline]
 fn small_cos_sin(a: f64) -> (f64, f64) {
+    let (one_minus_cos, s) = small_one_minus_cos_sin(a);
+    (1.0 - one_minus_cos, s)
+}
+
+/// `1 - cos a` (without the cancellation of `1 - cos`) and `sin a` of a small angle, by the
+/// series of [`small_cos_sin`].
+#[inline]
+fn small_one_minus_cos_sin(a: f64) -> (f64, f64) {
     // Horner in a^2 with the reciprocals of the factorial ratios (multiplications: a division
     // costs ten times as much in this inner loop).
     const C: [f64; 5] = [1.0 / 2.0, 1.0 / 12.0, 1.0 / 30.0, 1.0 / 56.0, 1.0 / 90.0];
     const S: [f64; 5] = [1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 72.0, 1.0 / 110.0];
     let a2 = a * a;
-    let c = 1.0
-        - a2 * C[0] * (1.0 - a2 * C[1] * (1.0 - a2 * C[2] * (1.0 - a2 * C[3] * (1.0 - a2 * C[4]))));
+    let one_minus_cos =
+        a2 * C[0] * (1.0 - a2 * C[1] * (1.0 - a2 * C[2] * (1.0 - a2 * C[3] * (1.0 - a2 * C[4]))));
     let s = a
         * (1.0
             - a2 * S[0]
                 * (1.0 - a2 * S[1] * (1.0 - a2 * S[2] * (1.0 - a2 * S[3] * (1.0 - a2 * S[4])))));
-    (c, s)
+    (one_minus_cos, s)
 }
 
 /// A lookup hint for [`Route::kinematics_hinted`]: the stretch (horizontal and vertical piece)
@@ -244,8 +252,20 @@ fn integrate(p: &HPiece, q: &VPiece, s0: f64, s1: f64) -> (f64, f64) {
 /// cos(pitch) (cos, sin)(heading) per metre of s; from the nearest node the heading changes by
 /// kn t + dk t^2 / 2 (|.| <= NODE_PHASE), cos and sin of which come from their power series,
 /// integrated by 8-point Gauss-Legendre: no trigonometric call on the route.
+///
+/// With `CIRCLE`, a circular arc on a constant grade (the commonest curved track) takes the
+/// closed form `∫ (cos, sin)(k tau) dtau = (sin(k t), 1 - cos(k t)) / k` from the same power
+/// series instead of the 8-point rule (equal to rounding: the rule's error at a phase of 0.05
+/// is below 1e-20); the wagon group's frames use it, the train's chord keeps the rule (its
+/// reference outputs stay bit for bit).
 #[inline]
-fn plan(m: &Stretch, p: &HPiece, q: &VPiece, nodes: &[Node], s: f64) -> ([f64; 2], f64, f64) {
+fn plan<const CIRCLE: bool>(
+    m: &Stretch,
+    p: &HPiece,
+    q: &VPiece,
+    nodes: &[Node],
+    s: f64,
+) -> ([f64; 2], f64, f64) {
     let base = nodes[m.node0].s;
     let j = (((s - base) / m.node_h).round().max(0.0) as usize).min(m.last);
     let nd = &nodes[m.node0 + j];
@@ -262,6 +282,20 @@ fn plan(m: &Stretch, p: &HPiece, q: &VPiece, nodes: &[Node], s: f64) -> ([f64; 2
     let (ic, is) = if kn == 0.0 && p.dk == 0.0 && q.dg == 0.0 {
         // A tangent on a constant grade: straight.
         ((1.0 - gn * gn).sqrt() * t, 0.0)
+    } else if CIRCLE && p.dk == 0.0 && q.dg == 0.0 {
+        let cp = (1.0 - gn * gn).sqrt();
+        let (one_minus_cos, sin) = small_one_minus_cos_sin(kn * t);
+        let (ca, sa) = (1.0 - one_minus_cos, sin);
+        let ic = cp * sin / kn;
+        let is = cp * one_minus_cos / kn;
+        return (
+            [
+                nd.x + nd.cos * ic - nd.sin * is,
+                nd.y + nd.sin * ic + nd.cos * is,
+            ],
+            nd.cos * ca - nd.sin * sa,
+            nd.sin * ca + nd.cos * sa,
+        );
     } else {
         let (mut ic, mut is) = (0.0, 0.0);
         for (xi, wi) in GL8 {
@@ -508,7 +542,7 @@ impl Route {
     /// chainage is the arc length in space: d(x, y)/ds = cos(pitch) (cos, sin)(heading).
     pub fn position(&self, s: f64) -> [f64; 2] {
         let m = &self.stretches[bisect(&self.m_from, s)];
-        plan(m, &self.h[m.h], &self.v[m.v], &self.nodes, s).0
+        plan::<false>(m, &self.h[m.h], &self.v[m.v], &self.nodes, s).0
     }
     /// Rate of change of the curvature along the track at s, 1/m^2 (non-zero in transitions).
     pub fn curvature_rate(&self, s: f64) -> f64 {
@@ -562,7 +596,7 @@ impl Route {
         let m = &self.stretches[mi];
         let (p, vp) = (&self.h[m.h], &self.v[m.v]);
         let u = s - p.from;
-        let ([x, y], cps, sps) = plan(m, p, vp, &self.nodes, s);
+        let ([x, y], cps, sps) = plan::<true>(m, p, vp, &self.nodes, s);
         let w = s - vp.from;
         let z = vp.z0 + vp.g0 * w + 0.5 * vp.dg * w * w;
         // Pitch: sin = grade.
@@ -627,7 +661,7 @@ impl Route {
     pub fn point_and_tangent_hinted(&self, s: f64, hint: &mut RouteHint) -> ([f64; 3], [f64; 3]) {
         let m = &self.stretches[locate(&self.m_from, s, &mut hint.stretch)];
         let (p, q) = (&self.h[m.h], &self.v[m.v]);
-        let ([x, y], c, sn) = plan(m, p, q, &self.nodes, s);
+        let ([x, y], c, sn) = plan::<false>(m, p, q, &self.nodes, s);
         let w = s - q.from;
         let g = q.grade(w);
         let cp = (1.0 - g * g).sqrt();

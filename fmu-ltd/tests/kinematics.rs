@@ -95,7 +95,16 @@ fn rotation_is_proper_orthonormal_and_matches_the_track_frame() {
                 assert!((m[i][0] - ex[i]).abs() < 1e-13, "{name} s {s}: R e_x [{i}]");
             }
             assert!((m[2][1] - f.pitch.cos() * f.roll.sin()).abs() < 1e-14);
-            assert_eq!(k.position, f.position, "{name} s {s}");
+            // Circles on a constant grade: the frame takes the closed-form integral, the
+            // track frame the 8-point rule, both exact to rounding (positions of 3e4 m).
+            for i in 0..3 {
+                assert!(
+                    (k.position[i] - f.position[i]).abs() < 1e-10,
+                    "{name} s {s}: position {:?} vs {:?}",
+                    k.position,
+                    f.position
+                );
+            }
             assert_eq!(k.curvature, r.curvature(s));
             assert_eq!(k.grade, r.grade(s));
             assert!((k.cant_angle - r.cant_angle(s)).abs() < 1e-15);
@@ -274,5 +283,48 @@ fn hinted_lookups_equal_unhinted_forward_and_backward() {
         for s in [39_000.0, 20_001.0, 28_050.0, 28_050.0 - 1e-9, 30_500.0] {
             check(s, &mut hint);
         }
+    }
+}
+
+#[test]
+fn frames_in_circles_take_the_closed_form_equal_to_the_rule() {
+    // In a circle on a constant grade the frame's plan position and tangent come from the
+    // closed-form integral; the plan position and the train's chord geometry from the 8-point
+    // rule. Both are exact to rounding (the rule's error at a node phase of 0.05 is below
+    // 1e-20 relative): equal to 1e-10 m at chainages of 3e4 m (rounding ~4e-12 m) and 1e-14
+    // in the tangent, at every 0.37 m through the reference route's first circle (level) and
+    // the steep variant's right-hand second circle (on +1 %).
+    let cases = [
+        ("reference", reference(), 28_051.0, 28_349.0),
+        ("steep", steep(), 32_051.0, 32_349.0),
+    ];
+    for (name, r, from, to) in cases {
+        let mut hint = RouteHint::default();
+        let mut s = from;
+        let mut checked = 0;
+        while s < to {
+            let k = r.kinematics(s);
+            let p = r.position(s);
+            let (q, t) = r.point_and_tangent_hinted(s, &mut hint);
+            for i in 0..2 {
+                assert!(
+                    (k.position[i] - p[i]).abs() < 1e-10 && (k.position[i] - q[i]).abs() < 1e-10,
+                    "{name} s {s}: position[{i}] {} vs rule {} / {}",
+                    k.position[i],
+                    p[i],
+                    q[i]
+                );
+                assert!(
+                    (k.rotation[i][0] - t[i]).abs() < 1e-14,
+                    "{name} s {s}: tangent[{i}] {} vs rule {}",
+                    k.rotation[i][0],
+                    t[i]
+                );
+            }
+            assert!(k.curvature.abs() > 1e-3, "{name} s {s}: in the circle");
+            checked += 1;
+            s += 0.37;
+        }
+        assert!(checked > 800);
     }
 }
