@@ -5,6 +5,7 @@
 //! frames), `dynamics` (bodies in their frames, integrator, statics), `group` (the assembled
 //! four-wagon model).
 
+pub mod angle;
 pub mod contact;
 pub mod data;
 pub mod dynamics;

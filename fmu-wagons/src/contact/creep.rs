@@ -1007,7 +1007,7 @@ impl ContactPointKinematics {
     #[inline]
     pub fn frame_and_position(&self) -> (ContactFrame, V3) {
         let (s, c) = self.contact_angle.sin_cos();
-        let (st, ct) = self.lead_angle.sin_cos();
+        let (st, ct) = crate::angle::sin_cos(self.lead_angle);
         let position = [
             self.rolling_radius * st,
             self.lateral_position,
@@ -1029,7 +1029,7 @@ impl ContactPointKinematics {
     /// Position of the contact point relative to the wheelset centre, wheelset axes (m):
     /// `(r sin t, y, -r cos t)`.
     pub fn position_in_wheelset(&self) -> V3 {
-        let (st, ct) = self.lead_angle.sin_cos();
+        let (st, ct) = crate::angle::sin_cos(self.lead_angle);
         [
             self.rolling_radius * st,
             self.lateral_position,
@@ -1078,8 +1078,8 @@ pub fn resultant_in_track(
 
 /// Wheelset axes → track axes: `R = Rz(ψ) Rx(roll)`.
 pub(crate) fn rotate_to_track(m: &WheelsetMotion, v: V3) -> V3 {
-    let (sr, cr) = m.roll.sin_cos();
-    let (sp, cp) = m.yaw.sin_cos();
+    let (sr, cr) = crate::angle::sin_cos(m.roll);
+    let (sp, cp) = crate::angle::sin_cos(m.yaw);
     let w = [v[0], cr * v[1] - sr * v[2], sr * v[1] + cr * v[2]];
     [cp * w[0] - sp * w[1], sp * w[0] + cp * w[1], w[2]]
 }
@@ -1111,8 +1111,8 @@ pub(crate) fn wheel_point_angles(
 
 /// Track axes → wheelset axes: `R^T`.
 fn rotate_to_wheelset(m: &WheelsetMotion, v: V3) -> V3 {
-    let (sr, cr) = m.roll.sin_cos();
-    let (sp, cp) = m.yaw.sin_cos();
+    let (sr, cr) = crate::angle::sin_cos(m.roll);
+    let (sp, cp) = crate::angle::sin_cos(m.yaw);
     let w = [cp * v[0] + sp * v[1], -sp * v[0] + cp * v[1], v[2]];
     [w[0], cr * w[1] + sr * w[2], -sr * w[1] + cr * w[2]]
 }
@@ -1170,7 +1170,7 @@ impl MotionInWheelset {
                 motion.vertical_velocity,
             ],
         );
-        let (sr, cr) = motion.roll.sin_cos();
+        let (sr, cr) = crate::angle::sin_cos(motion.roll);
         // ω in wheelset axes without the spin: roll rate about x', yaw rate about track z.
         let omega0 = [motion.roll_rate, motion.yaw_rate * sr, motion.yaw_rate * cr];
         Self {

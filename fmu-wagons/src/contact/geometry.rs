@@ -296,8 +296,8 @@ impl WheelsetContact {
     /// The change from this rigid pose to height `z` and roll `roll`, for
     /// [`Self::approach_after`] (the trigonometry of the pose once for all points).
     pub fn pose_change(&self, z: f64, roll: f64) -> PoseChange {
-        let (sp, cp) = self.yaw.sin_cos();
-        let (sa, ca) = (roll - self.roll).sin_cos();
+        let (sp, cp) = crate::angle::sin_cos(self.yaw);
+        let (sa, ca) = crate::angle::sin_cos(roll - self.roll);
         PoseChange {
             axis: [cp, sp, 0.0],
             sin: sa,

@@ -411,8 +411,8 @@ impl WheelsetContactModel {
         let mut n_loaded = 0;
         let change = c.pose_change(pose.z, pose.roll);
         // wheelset axes -> track axes, R = Rz(yaw) Rx(roll), its trigonometry once
-        let (sp, cp) = pose.yaw.sin_cos();
-        let (sr, cr) = pose.roll.sin_cos();
+        let (sp, cp) = crate::angle::sin_cos(pose.yaw);
+        let (sr, cr) = crate::angle::sin_cos(pose.roll);
         let to_track = |v: [f64; 3]| {
             let w = [v[0], cr * v[1] - sr * v[2], sr * v[1] + cr * v[2]];
             [cp * w[0] - sp * w[1], sp * w[0] + cp * w[1], w[2]]

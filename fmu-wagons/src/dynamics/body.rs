@@ -27,6 +27,7 @@
 
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
+use crate::angle::sin_cos;
 use crate::track::Frame;
 
 /// How a body is jointed to its track frame.
@@ -119,9 +120,9 @@ impl BodyKinematics {
         let ex = Vector3::x();
 
         // The trigonometry of the relative rotation once, shared by R_b and E.
-        let (sr, cr) = q[slot::ROLL].sin_cos();
-        let (sp, cp) = q[slot::PITCH].sin_cos();
-        let rb = rotation_from_sin_cos((sr, cr), (sp, cp), q[slot::YAW].sin_cos());
+        let (sr, cr) = sin_cos(q[slot::ROLL]);
+        let (sp, cp) = sin_cos(q[slot::PITCH]);
+        let rb = rotation_from_sin_cos((sr, cr), (sp, cp), sin_cos(q[slot::YAW]));
         let rotation = frame.rotation * rb;
         let position = frame.to_global(&p);
         let lever = om.cross(&p);
