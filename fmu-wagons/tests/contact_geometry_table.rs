@@ -66,10 +66,16 @@ fn lookup_reproduces_nodes_and_interpolates_between() {
             "y {y}: {w:?}"
         );
         assert!(tread.gap <= max_gap && flange.gap <= max_gap);
-        // the tread lifts off and the flange closes as y grows
+        // the tread lifts off and the flange closes as y grows, and one of them touches (the
+        // wheel's smallest gap is the nodes' touching gap, about 0: no hole in the rail)
         if let Some((gt, gf)) = prev_gaps {
-            assert!(tread.gap > gt && flange.gap < gf, "y {y}: {w:?}");
+            assert!(
+                tread.gap >= gt - 1e-12 && flange.gap <= gf + 1e-12,
+                "y {y}: {w:?}"
+            );
+            assert!(tread.gap > gt || flange.gap < gf, "y {y}: {w:?}");
         }
+        assert!(tread.gap.min(flange.gap).abs() < 1e-9, "y {y}: {w:?}");
         prev_gaps = Some((tread.gap, flange.gap));
     }
     // outside the range: an error naming y, never a clamped value
@@ -137,6 +143,49 @@ fn default_table_spacing_keeps_the_approach_error_far_below_the_hertz_approach()
     // and converging as dy^2 (linear interpolation of a smooth function): 4x the step gives
     // well over 4x the error (16x ideally; the contact point's curvature changes make it less)
     assert!(e4 > 4.0 * e1, "{e4} vs {e1}");
+}
+
+/// Between the nodes each wheel still touches its rail at the rigid pose: the largest normal
+/// approach of the interpolated points, taken at the direct solution's height and roll, is zero
+/// to within 1 % of the static Hertz approach of a heavy-haul wheel (143 um at 32.5 t), as the
+/// pose itself is. Where the contact point jumps between two nodes (the tread point of one node
+/// is no gap minimum at the next) counting the absent point's gap as `max_gap` at that corner
+/// left both points up to max_gap / 2 = 0.25 mm above the rail midway: a hole in the rail
+/// that unloads the wheel and hits it again (wagon 120 at the entry of curve 1). 400 probes over
+/// the tread range +-4 mm at yaw 0, and at a yaw between rows.
+#[test]
+fn between_nodes_every_wheel_touches_its_rail_at_the_rigid_pose() {
+    let g = manchester(SearchSettings::default());
+    // yaw rows 0.01 apart, as in the wagon data (+-0.04 in 9 rows)
+    let t = table(&g, 0.0048, TableSettings::default().dy, 0.02, 5);
+    let mut worst = (0.0_f64, 0.0, 0.0);
+    for yaw in [0.0, 0.0037] {
+        let mut roll_guess = 0.0;
+        for k in 0..400 {
+            let y = -0.004 + (k as f64 + 0.37) * 2e-5;
+            let d = g.solve(y, yaw, roll_guess).unwrap();
+            roll_guess = d.roll;
+            let l = t.lookup(y, yaw).unwrap();
+            for side in [Side::Left, Side::Right] {
+                let touch = l
+                    .wheel(side)
+                    .points()
+                    .iter()
+                    .map(|p| l.normal_approach(side, p, d.z, d.roll))
+                    .fold(f64::NEG_INFINITY, f64::max);
+                if touch.abs() > worst.0.abs() {
+                    worst = (touch, y, yaw);
+                }
+            }
+        }
+    }
+    eprintln!(
+        "largest |approach| of a wheel at the rigid pose: {:.2e} m at y = {:.5} mm, yaw {}",
+        worst.0,
+        worst.1 * 1e3,
+        worst.2
+    );
+    assert!(worst.0.abs() < 1.43e-6, "{worst:?}");
 }
 
 /// Convergence study behind the defaults (run: cargo test --release -p fmu-wagons --test

@@ -210,3 +210,55 @@ fn the_frames_roll_in_a_cant_ramp_is_not_a_wheelset_motion() {
     // 0.5 kN remains: the spin creepage of the yaw rate V kappa, the same sign on both wheels.)
     assert!((ql / qr - 1.0).abs() < 1e-4, "QL {ql} QR {qr}");
 }
+
+/// Rolling from tangent track into curve 1 (its 50 m entry transition: curvature and cant
+/// ramps from km 28.000), wagon 120's leading wheelset keeps both wheels on the rails with loads
+/// near their static share: a cant ramp's roll-rate step (0.04 rad/s at 18.5 m/s) gives about
+/// 50 kN through the Hertz contact and the wheelset's roll inertia, the curvature ramp nothing
+/// impulsive, and the lateral demand at the entry is small. But 2 mm into the ramp the right
+/// wheel's contact point jumps across the tread (S1002 / UIC60 between y = -0.2 and -0.3 mm:
+/// contact angle 0.027 -> 0.065 rad, 10 mm along the axle), a real geometric event that loads
+/// the wheel dynamically (measured: 85-256 kN). 0.3 to 2 times the static load (160 kN) bounds
+/// that; a wheel that unloads (Q = 0) or is hit at several times its load fails, as it did while
+/// the contact table left a 0.25 mm hole in the rail at that jump (0 to 694 kN).
+#[test]
+fn the_leading_wheelset_enters_the_transition_without_unloading() {
+    let (mut g, solver) = load();
+    g.inputs.front_force = 25_000.0;
+    let st = g.quasi_static(27_990.0, 18.5, &solver).unwrap();
+    let (mut q, mut u) = (st.q.clone(), st.u.clone());
+    let mut integ = SemiImplicitEuler::new(g.dofs);
+    let ws = WagonGroup::body_index(0, layout::WHEELSET);
+    let o = g.bodies[ws].offset;
+    let q_static = 130e3 * g.gravity() / 8.0;
+    let (mut lo, mut hi, mut crossed) = (f64::INFINITY, 0.0_f64, false);
+    let mut at = (0.0, 0.0);
+    let h = 1e-4;
+    let mut a = vec![0.0; g.dofs];
+    for k in 0..8000 {
+        let t = k as f64 * h;
+        integ
+            .advance(&mut g, t, h, solver.max_step, &mut q, &mut u)
+            .unwrap();
+        g.evaluate(t + h, &q, &u, &mut a).unwrap();
+        let w = &g.wheel_forces[0];
+        crossed |= q[o] > 28_000.0;
+        for (side, wheel) in w.wheels.iter().enumerate() {
+            let qn = wheel.vertical;
+            if qn < lo || qn > hi {
+                at = (t + h, side as f64);
+            }
+            lo = lo.min(qn);
+            hi = hi.max(qn);
+        }
+    }
+    assert!(crossed, "the leading wheelset reached the transition");
+    eprintln!(
+        "leading wheelset Q from {lo:.0} to {hi:.0} N (last extreme at {:.4} s, side {})",
+        at.0, at.1
+    );
+    assert!(
+        lo > 0.3 * q_static && hi < 2.0 * q_static,
+        "Q from {lo:.0} to {hi:.0} N, static {q_static:.0} N"
+    );
+}

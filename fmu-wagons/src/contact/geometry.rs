@@ -1562,11 +1562,19 @@ impl ContactTable {
         let jump = self.settings.jump;
         let mut clusters = [Cluster::default(); MAX_CLUSTERS];
         let mut n = 0;
+        // The corners' touching gaps, interpolated: what the wheel's smallest gap must be.
+        let mut touching = 0.0;
         for (ci, (node, w)) in corners.iter().enumerate() {
             if *w == 0.0 {
                 // contributes nothing (its own points would be dropped below)
                 continue;
             }
+            touching += w * node
+                .wheel(side)
+                .points()
+                .iter()
+                .map(|p| p.gap)
+                .fold(f64::INFINITY, f64::min);
             let bit = 1u8 << ci;
             for p in node.wheel(side).points() {
                 // the nearest cluster within `jump` that has no point of this corner yet
@@ -1602,20 +1610,27 @@ impl ContactTable {
         // the interpolated points: mean over the corners holding them, the gap with max_gap at
         // the others; drop those without weight (present only at zero-weight corners)
         // keep the two smallest gaps (a third point would need three minima within max_gap)
-        let gap_of = |c: &Cluster| c.sum.gap + (1.0 - c.weight).max(0.0) * self.max_gap;
+        let raw_gap = |c: &Cluster| c.sum.gap + (1.0 - c.weight).max(0.0) * self.max_gap;
         let (mut first, mut second): (Option<usize>, Option<usize>) = (None, None);
         for (k, c) in clusters[..n].iter().enumerate() {
             if c.weight <= 0.0 {
                 continue;
             }
-            let g = gap_of(c);
-            if first.is_none_or(|f| g < gap_of(&clusters[f])) {
+            let g = raw_gap(c);
+            if first.is_none_or(|f| g < raw_gap(&clusters[f])) {
                 second = first;
                 first = Some(k);
-            } else if second.is_none_or(|f| g < gap_of(&clusters[f])) {
+            } else if second.is_none_or(|f| g < raw_gap(&clusters[f])) {
                 second = Some(k);
             }
         }
+        // Where the touching point jumps between two nodes (each node's point is no gap minimum
+        // at the other), both points carry max_gap at the corner without them and neither would
+        // touch midway: a hole in the rail. The wheel's smallest gap is the corners' touching
+        // gap interpolated, so both points come down by the excess (zero wherever a point
+        // touches at every corner, which is everywhere but at such a jump).
+        let excess = first.map_or(0.0, |f| (raw_gap(&clusters[f]) - touching).max(0.0));
+        let gap_of = |c: &Cluster| raw_gap(c) - excess;
         let point = |k: usize| {
             let c = &clusters[k];
             let mut p = c.sum;
