@@ -152,17 +152,57 @@ fn default_table_spacing_keeps_the_approach_error_far_below_the_hertz_approach()
 /// is no gap minimum at the next) counting the absent point's gap as `max_gap` at that corner
 /// left both points up to max_gap / 2 = 0.25 mm above the rail midway: a hole in the rail
 /// that unloads the wheel and hits it again (wagon 120 at the entry of curve 1). 400 probes over
-/// the tread range +-4 mm at yaw 0, and at a yaw between rows.
+/// the tread range +-4 mm at yaw 0 and at a yaw between rows, and 120 over the tread-to-flange
+/// jump (5.8-7.0 mm, reported only: see the end), with the wagon data's search settings.
 #[test]
 fn between_nodes_every_wheel_touches_its_rail_at_the_rigid_pose() {
-    let g = manchester(SearchSettings::default());
+    // the wagon data's search settings (fmu-wagons/resources/wagon.toml [contact.search])
+    let wagon = SearchSettings {
+        wheel_step: 2.0e-4,
+        two_point_tolerance: 5.0e-4,
+        merge_depth: 2.0e-5,
+        width_depth: 1.0e-4,
+    };
+    let tread: Vec<f64> = (0..400)
+        .map(|k| -0.004 + (k as f64 + 0.37) * 2e-5)
+        .collect();
+    let flange: Vec<f64> = (0..120)
+        .map(|k| 0.0058 + (k as f64 + 0.37) * 1e-5)
+        .collect();
     // yaw rows 0.01 apart, as in the wagon data (+-0.04 in 9 rows)
-    let t = table(&g, 0.0048, TableSettings::default().dy, 0.02, 5);
-    let mut worst = (0.0_f64, 0.0, 0.0);
+    let g = manchester(wagon);
+    let t = table(&g, 0.0078, TableSettings::default().dy, 0.02, 5);
+    let on_tread = worst_touch(&g, &t, &tread, (0.0, 0.0, 0.0));
+    let at_flange = worst_touch(&g, &t, &flange, (0.0, 0.0, 0.0));
+    eprintln!(
+        "largest |approach| of a wheel at the rigid pose: tread {:.2e} m at y = {:.5} mm, yaw {}; tread-to-flange jump {:.2e} m at y = {:.5} mm, yaw {}",
+        on_tread.0,
+        on_tread.1 * 1e3,
+        on_tread.2,
+        at_flange.0,
+        at_flange.1 * 1e3,
+        at_flange.2
+    );
+    assert!(on_tread.0.abs() < 1.43e-6, "tread: {on_tread:?}");
+    // NOT asserted, reported: across the tread-to-flange jump the rigid pose has a sharp kink
+    // (dz/dy from about 0.03 to 2.7), the interpolated pose lies up to 0.28 mm off the true one,
+    // and the flange's normal at 70 deg turns that into an approach error of 0.35-0.42 mm
+    // between the nodes 6.2 and 6.3 mm (0.16-0.23 mm before the tread fix). An open item of
+    // the contact table (docs/contact-geometry.md): a finer table at the jump, or each point
+    // interpolated with its own touching pose.
+}
+
+/// The largest |normal approach| of a wheel's interpolated points at the direct solution's
+/// pose over `probes` (yaw 0 and 0.0037), folded into `worst` = (approach, y, yaw).
+fn worst_touch(
+    g: &WheelsetGeometry,
+    t: &ContactTable,
+    probes: &[f64],
+    mut worst: (f64, f64, f64),
+) -> (f64, f64, f64) {
     for yaw in [0.0, 0.0037] {
         let mut roll_guess = 0.0;
-        for k in 0..400 {
-            let y = -0.004 + (k as f64 + 0.37) * 2e-5;
+        for &y in probes {
             let d = g.solve(y, yaw, roll_guess).unwrap();
             roll_guess = d.roll;
             let l = t.lookup(y, yaw).unwrap();
@@ -179,13 +219,7 @@ fn between_nodes_every_wheel_touches_its_rail_at_the_rigid_pose() {
             }
         }
     }
-    eprintln!(
-        "largest |approach| of a wheel at the rigid pose: {:.2e} m at y = {:.5} mm, yaw {}",
-        worst.0,
-        worst.1 * 1e3,
-        worst.2
-    );
-    assert!(worst.0.abs() < 1.43e-6, "{worst:?}");
+    worst
 }
 
 /// Convergence study behind the defaults (run: cargo test --release -p fmu-wagons --test

@@ -1574,7 +1574,7 @@ impl ContactTable {
                 .points()
                 .iter()
                 .map(|p| p.gap)
-                .fold(f64::INFINITY, f64::min);
+                .fold(self.max_gap, f64::min);
             let bit = 1u8 << ci;
             for p in node.wheel(side).points() {
                 // the nearest cluster within `jump` that has no point of this corner yet
@@ -1630,7 +1630,11 @@ impl ContactTable {
         // gap interpolated, so both points come down by the excess (zero wherever a point
         // touches at every corner, which is everywhere but at such a jump).
         let excess = first.map_or(0.0, |f| (raw_gap(&clusters[f]) - touching).max(0.0));
-        let gap_of = |c: &Cluster| raw_gap(c) - excess;
+        // Only the part a point got from the max_gap substitution comes down: a point held at
+        // every corner keeps its interpolated true gap (beside a tread-to-flange jump both
+        // points are real minima at both nodes, and the rigid pose's kink is their business).
+        let gap_of =
+            |c: &Cluster| raw_gap(c) - excess.min((1.0 - c.weight).max(0.0) * self.max_gap);
         let point = |k: usize| {
             let c = &clusters[k];
             let mut p = c.sum;
