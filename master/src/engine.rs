@@ -1011,6 +1011,8 @@ struct GateState {
     main: usize,
     stop: bool,
     pending: usize,
+    /// A worker panicked: the loop's thread must not wait for it.
+    broken: bool,
 }
 
 /// The meeting point of the loop's thread and the workers (a mutex and two condition
@@ -1040,8 +1042,13 @@ impl Gate {
     /// Waits until every worker has done its step.
     fn wait_finished(&self) {
         let mut s = lock(&self.state);
-        while s.pending > 0 {
+        while s.pending > 0 && !s.broken {
             s = self.finished.wait(s).unwrap_or_else(|e| e.into_inner());
+        }
+        if s.broken {
+            drop(s);
+            // The worker's own panic is raised again when the thread scope joins it.
+            panic!("a Jacobi worker thread panicked");
         }
     }
 
@@ -1066,6 +1073,35 @@ impl Gate {
     fn stop(&self) {
         lock(&self.state).stop = true;
         self.go.notify_all();
+    }
+
+    /// A worker unwinds from a panic: release the loop's thread.
+    fn break_down(&self) {
+        lock(&self.state).broken = true;
+        self.finished.notify_all();
+    }
+}
+
+/// Stops the gate when the loop's thread leaves the thread scope, also by a panic: the
+/// workers waiting at the gate return instead of keeping the scope (and the run) waiting.
+struct StopOnDrop<'a>(&'a Gate);
+
+impl Drop for StopOnDrop<'_> {
+    fn drop(&mut self) {
+        self.0.stop();
+    }
+}
+
+/// A worker's step: done when it ends, broken down when it unwinds from a panic.
+struct StepOnDrop<'a>(&'a Gate);
+
+impl Drop for StepOnDrop<'_> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            self.0.break_down();
+        } else {
+            self.0.done();
+        }
     }
 }
 
@@ -1190,6 +1226,7 @@ fn threaded_jacobi(
     let mut spent = vec![0.0; slots.len()];
     let gate = Gate::default();
     std::thread::scope(|scope| {
+        let _stop = StopOnDrop(&gate);
         let mut spawn_error = None;
         for (w, result) in results.iter().enumerate() {
             let (gate, slots) = (&gate, &slots);
@@ -1199,6 +1236,7 @@ fn threaded_jacobi(
                     let mut seen = 0;
                     while let Some((generation, t, h, main)) = gate.next(seen) {
                         seen = generation;
+                        let _step = StepOnDrop(gate);
                         let r = {
                             let mut c = lock(&slots[worker_component(w, main)]);
                             c.set_table_inputs(t).and_then(|()| c.inst.do_step(t, h))
@@ -1206,7 +1244,6 @@ fn threaded_jacobi(
                         if let Err(e) = r {
                             *lock(result) = Some(e);
                         }
-                        gate.done();
                     }
                 });
             if let Err(e) = spawned {

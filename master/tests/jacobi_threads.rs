@@ -119,3 +119,64 @@ fn threaded_jacobi_equals_sequential_on_strategy_d() {
     assert_eq!(seq.0, thr.0, "results.csv differ");
     assert_eq!(seq.1, thr.1, "peak_yq differ");
 }
+
+/// An observer that panics at its 20th communication point.
+struct PanickingObserver(u32);
+
+impl master::engine::Observer for PanickingObserver {
+    fn watch(
+        &mut self,
+        _components: &[(&str, &model_description::ModelDescription)],
+    ) -> anyhow::Result<Vec<(usize, String)>> {
+        Ok(Vec::new())
+    }
+    fn observe(&mut self, _t: f64, _values: &[f64]) {
+        self.0 += 1;
+        if self.0 == 20 {
+            panic!("observer fails on purpose");
+        }
+    }
+    fn finish(&mut self, _summary: &mut master::output::Summary) {}
+}
+
+/// A panic on the loop's thread while the workers wait at the gate is reported as that panic,
+/// not a run that never ends (the workers are released when the loop's thread unwinds). The
+/// run is in a thread of its own so that a hang fails the test after 60 s instead of blocking.
+#[test]
+fn a_panic_on_the_loop_thread_ends_a_threaded_run() {
+    let dir = tempfile::tempdir().unwrap();
+    common::build_cstepper(dir.path(), common::Variant::Good);
+    let ssd = dir.path().join("chain.ssd");
+    std::fs::write(&ssd, common::chain_ssd("CStepper.fmu", 1.0, 3.0)).unwrap();
+    let out = dir.path().join("out");
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            let mut setup = prepare_system(
+                SystemDescription::open(&ssd).unwrap(),
+                &RunOptions {
+                    stop: 1.0,
+                    step: 0.01,
+                    out_dir: &out,
+                    order: Order::Jacobi,
+                    starts: &[],
+                    output_interval: Some(0.01),
+                    outputs: None,
+                    debug_logging: false,
+                    progress: false,
+                    strategy: None,
+                },
+                Instant::now(),
+            )
+            .unwrap();
+            setup.jacobi_threads = true;
+            setup.observer = Some(Box::new(PanickingObserver(0)));
+            let _ = Engine::initialize(setup).unwrap().run();
+        }));
+        let _ = tx.send(run.is_err());
+    });
+    let panicked = rx
+        .recv_timeout(std::time::Duration::from_secs(60))
+        .expect("the threaded run hung after a panic on the loop's thread");
+    assert!(panicked, "the observer's panic was not raised");
+}
