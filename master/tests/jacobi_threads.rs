@@ -7,22 +7,21 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use master::engine::{Engine, Order};
+use master::engine::{Engine, Order, Setup};
 use master::railway::RailwaySummary;
 use master::ssp::SystemDescription;
 use master::strategy::{result_columns, strategy_d_system};
 use master::system::{prepare_system, RunOptions};
 
-/// Runs `sys` under Jacobi (threaded or not) into `out`; returns results.csv's text and the
-/// summary's peak_yq.
-fn jacobi(
+/// The run of `sys` under Jacobi (threaded or not) into `out`, every step recorded.
+fn jacobi_setup(
     sys: SystemDescription,
     out: &Path,
     stop: f64,
     step: f64,
     outputs: Option<&[String]>,
     threads: bool,
-) -> (String, String) {
+) -> Setup {
     let mut setup = prepare_system(
         sys,
         &RunOptions {
@@ -41,6 +40,20 @@ fn jacobi(
     )
     .unwrap();
     setup.jacobi_threads = threads;
+    setup
+}
+
+/// Runs `sys` under Jacobi (threaded or not) into `out`; returns results.csv's text and the
+/// summary's peak_yq.
+fn jacobi(
+    sys: SystemDescription,
+    out: &Path,
+    stop: f64,
+    step: f64,
+    outputs: Option<&[String]>,
+    threads: bool,
+) -> (String, String) {
+    let mut setup = jacobi_setup(sys, out, stop, step, outputs, threads);
     setup.observer = Some(Box::new(RailwaySummary::new()));
     let summary = Engine::initialize(setup).unwrap().run().unwrap();
     (
@@ -49,12 +62,18 @@ fn jacobi(
     )
 }
 
+/// The C test FMU chain (two CStepper instances) in `dir`: its system file.
+fn c_chain(dir: &Path) -> PathBuf {
+    common::build_cstepper(dir, common::Variant::Good);
+    let ssd = dir.join("chain.ssd");
+    std::fs::write(&ssd, common::chain_ssd("CStepper.fmu", 1.0, 3.0)).unwrap();
+    ssd
+}
+
 #[test]
 fn threaded_jacobi_equals_sequential_on_the_c_chain() {
     let dir = tempfile::tempdir().unwrap();
-    common::build_cstepper(dir.path(), common::Variant::Good);
-    let ssd = dir.path().join("chain.ssd");
-    std::fs::write(&ssd, common::chain_ssd("CStepper.fmu", 1.0, 3.0)).unwrap();
+    let ssd = c_chain(dir.path());
     let open = || SystemDescription::open(&ssd).unwrap();
     let seq = jacobi(open(), &dir.path().join("seq"), 1.0, 0.01, None, false);
     let thr = jacobi(open(), &dir.path().join("thr"), 1.0, 0.01, None, true);
@@ -145,31 +164,13 @@ impl master::engine::Observer for PanickingObserver {
 #[test]
 fn a_panic_on_the_loop_thread_ends_a_threaded_run() {
     let dir = tempfile::tempdir().unwrap();
-    common::build_cstepper(dir.path(), common::Variant::Good);
-    let ssd = dir.path().join("chain.ssd");
-    std::fs::write(&ssd, common::chain_ssd("CStepper.fmu", 1.0, 3.0)).unwrap();
+    let ssd = c_chain(dir.path());
     let out = dir.path().join("out");
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
         let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            let mut setup = prepare_system(
-                SystemDescription::open(&ssd).unwrap(),
-                &RunOptions {
-                    stop: 1.0,
-                    step: 0.01,
-                    out_dir: &out,
-                    order: Order::Jacobi,
-                    starts: &[],
-                    output_interval: Some(0.01),
-                    outputs: None,
-                    debug_logging: false,
-                    progress: false,
-                    strategy: None,
-                },
-                Instant::now(),
-            )
-            .unwrap();
-            setup.jacobi_threads = true;
+            let sys = SystemDescription::open(&ssd).unwrap();
+            let mut setup = jacobi_setup(sys, &out, 1.0, 0.01, None, true);
             setup.observer = Some(Box::new(PanickingObserver(0)));
             let _ = Engine::initialize(setup).unwrap().run();
         }));
