@@ -1626,13 +1626,11 @@ impl ContactTable {
         }
         // Where the touching point jumps between two nodes (each node's point is no gap minimum
         // at the other), both points carry max_gap at the corner without them and neither would
-        // touch midway: a hole in the rail. The wheel's smallest gap is the corners' touching
-        // gap interpolated, so both points come down by the excess (zero wherever a point
-        // touches at every corner, which is everywhere but at such a jump).
+        // touch midway: a hole in the rail. The wheel's smallest gap must be the corners'
+        // touching gap interpolated, so the excess comes off, but only off the part a point got
+        // from the max_gap stand-in: a point held at every corner keeps its interpolated true
+        // gap. (The excess is zero wherever a point touches at every corner.)
         let excess = first.map_or(0.0, |f| (raw_gap(&clusters[f]) - touching).max(0.0));
-        // Only the part a point got from the max_gap substitution comes down: a point held at
-        // every corner keeps its interpolated true gap (beside a tread-to-flange jump both
-        // points are real minima at both nodes, and the rigid pose's kink is their business).
         let gap_of =
             |c: &Cluster| raw_gap(c) - excess.min((1.0 - c.weight).max(0.0) * self.max_gap);
         let point = |k: usize| {
