@@ -16,7 +16,6 @@ Wagon 120 is in curve 1 from about 11 s to 32 s (km 28.00-28.40 from km 27.80 at
 import csv
 import math
 import pathlib
-import subprocess
 import tomllib
 
 import numpy as np
@@ -24,6 +23,8 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi2 import FMU2Slave
 from fmpy.util import read_csv
+
+from test_master import assert_bitwise_equal, read_master_csv, run_master
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 WAGON_TOML = ROOT / "fmu-wagons" / "resources" / "wagon.toml"
@@ -172,21 +173,12 @@ def test_railcosim_equals_fmpy_bit_for_bit(fmus, boundary, railcosim, tmp_path):
     names = ["front.v", "boundary.front.force", "coupler[118].force",
              wheel(120, 1, "left", "Q"), wheel(120, 1, "right", "Y"), wheel(117, 4, "right", "YQ2m"),
              axle(120, 1, "y"), axle(119, 3, "yaw"), "wagon[118].roll"]
-    cmd = [str(railcosim), "--no-progress", "simulate", group, "--stop", str(stop), "--step", str(STEP),
-           "--input", str(inp), "--outputs", ",".join(names), "--out", str(out)]
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
-    assert done.returncode == 0, done.stderr
-    with open(out, newline="") as f:
-        rows = list(csv.reader(f))
-    header, data = rows[0], np.array([[float(x) for x in row] for row in rows[1:]])
+    run_master(railcosim, "simulate", group, "--stop", stop, "--step", STEP, "--input", inp,
+               "--outputs", ",".join(names), "--out", out)
+    header, data = read_master_csv(out)
     theirs = simulate_fmu(group, stop_time=stop, output_interval=STEP, input=read_csv(str(inp)), output=names)
     assert header == ["time"] + names
-    for i, name in enumerate(header):
-        ours, fm = data[:, i], np.asarray(theirs[name], dtype=float)
-        assert ours.shape == fm.shape, f"{name}: {ours.shape} rows vs fmpy's {fm.shape}"
-        diff = np.nonzero(ours.view(np.int64) != fm.view(np.int64))[0]
-        assert diff.size == 0, f"{name}: first difference at row {diff[0]}: {ours[diff[0]]!r} vs fmpy {fm[diff[0]]!r}"
-
+    assert_bitwise_equal(header, data, theirs)
 
 def test_restored_state_continues_bit_for_bit(fmus):
     _, group = fmus
