@@ -34,11 +34,15 @@ SIGNALS = ("wagons.front.v", "wagons.boundary.front.force", "wagons.boundary.rea
 CRITERIA = {1e-4: (0.01, 0.02, 0.02), 1e-3: (0.02, 0.05, 0.03)}
 
 
-def run(step, out):
+def write_system(out):
+    """The committed strategy-d system with its FMU sources in FMU_DIR."""
     system = (ROOT / "master" / "systems" / "strategy_d.ssd").read_text()
-    system = system.replace("../../target/fmu/", str(FMU_DIR) + "/")
     ssd = out / "strategy_d.ssd"
-    ssd.write_text(system)
+    ssd.write_text(system.replace("../../target/fmu/", str(FMU_DIR) + "/"))
+    return ssd
+
+
+def run(ssd, step, out):
     cmd = [str(RAILCOSIM), "--no-progress", "run", str(ssd), "--stop", str(STOP), "--step", str(step),
            "--output-interval", "0.001", "--outputs", ",".join(SIGNALS), "--out", str(out / f"d_{step:g}"),
            "--start", f"train.solver.max_step={LIMIT}", "--start", f"wagons.solver.max_step={LIMIT}"]
@@ -55,8 +59,9 @@ def run(step, out):
 def main():
     with tempfile.TemporaryDirectory() as tmp:
         tmp = pathlib.Path(tmp)
-        ref = run(REFERENCE, tmp)
-        runs = {h: run(h, tmp) for h in STEPS}
+        ssd = write_system(tmp)
+        ref = run(ssd, REFERENCE, tmp)
+        runs = {h: run(ssd, h, tmp) for h in STEPS}
     peak_force = max(np.max(np.abs(ref[n])) for n in SIGNALS[1:3])
     print(f"\ndifferences against the communication step {REFERENCE * 1e3:.3f} ms over 0-{STOP:g} s"
           f" (solver.max_step {LIMIT * 1e3:.3f} ms in both FMUs; boundary force peak {peak_force:.0f} N)")
