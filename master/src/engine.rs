@@ -1265,7 +1265,7 @@ fn threaded_jacobi(
                 done,
             ),
         };
-        gate.stop();
+        // `_stop` releases the workers here (and on a panic).
         r
     })
 }
