@@ -31,6 +31,11 @@ use crate::input::{isclose, InputTable, Signal};
 use crate::output::{num, ColumnKind, CsvSink, Summary};
 use crate::value::{check_settable, set_value, Value};
 
+// The error-controlled step (`--step auto`): a child module, so that it reaches the engine's
+// components and buffers without widening this module's interface.
+#[path = "autostep.rs"]
+pub mod autostep;
+
 /// Ordering of the components within a communication step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Order {
@@ -839,6 +844,7 @@ impl Engine {
             force_direction: None,
             order: None,
             peak_yq: None,
+            autostep: None,
         };
         if let Some(o) = self.observer.as_mut() {
             o.finish(&mut summary);

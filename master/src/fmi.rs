@@ -396,6 +396,11 @@ pub struct Instance {
     instance: String,
     fmu: String,
     names: Arc<dyn VariableNames>,
+    /// The FMU state of the last [`Instance::save_state`] (NULL before the first), reused by
+    /// every later save and freed with the instance.
+    saved: sys::fmi2FMUstate,
+    /// The time of that state, s.
+    saved_time: f64,
     // Kept alive for the FMU's whole life: FMI 2.0 allows the FMU to keep these pointers.
     _callbacks: Box<sys::fmi2CallbackFunctions>,
     _instance_name: CString,
@@ -480,6 +485,8 @@ impl Instance {
             instance: args.instance_name.to_string(),
             fmu: args.fmu.to_string(),
             names,
+            saved: std::ptr::null_mut(),
+            saved_time: 0.0,
             _callbacks: callbacks,
             _instance_name: name,
             _library: library,
@@ -606,9 +613,16 @@ impl Instance {
     /// `fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = true)`; `t`, `h` in s.
     #[inline]
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), CallError> {
+        self.do_step_with(t, h, true)
+    }
+
+    /// `fmi2DoStep(t, h, no_set_prior)`: `no_set_prior` is `noSetFMUStatePriorToCurrentPoint`,
+    /// true only when the master will restore no FMU state from before `t` (s).
+    #[inline]
+    pub fn do_step_with(&mut self, t: f64, h: f64, no_set_prior: bool) -> Result<(), CallError> {
         self.time = t;
         // SAFETY: valid component.
-        let s = unsafe { (self.api.fmi2DoStep)(self.component, t, h, 1) };
+        let s = unsafe { (self.api.fmi2DoStep)(self.component, t, h, i32::from(no_set_prior)) };
         if s == sys::fmi2Status_fmi2OK {
             self.time = t + h;
             return Ok(());
@@ -654,6 +668,36 @@ impl Instance {
             self.time = t + h;
         }
         r
+    }
+
+    /// `fmi2GetFMUstate` into the instance's saved state: the first call lets the FMU allocate
+    /// it, every later one passes it back to be overwritten (no allocation by the master).
+    #[inline]
+    pub fn save_state(&mut self) -> Result<(), CallError> {
+        // SAFETY: valid component; `saved` is NULL or a state this instance handed out.
+        let s = unsafe { (self.api.fmi2GetFMUstate)(self.component, &mut self.saved) };
+        self.check("fmi2GetFMUstate", s, None)?;
+        self.saved_time = self.time;
+        Ok(())
+    }
+
+    /// `fmi2SetFMUstate` with the state of the last [`Instance::save_state`]: the FMU is back
+    /// at that time, as it was.
+    #[inline]
+    pub fn restore_state(&mut self) -> Result<(), CallError> {
+        if self.saved.is_null() {
+            return self.not_ok(
+                "fmi2SetFMUstate",
+                sys::fmi2Status_fmi2Error,
+                None,
+                "no FMU state was saved before (master bug)",
+            );
+        }
+        // SAFETY: valid component and a state this instance handed out.
+        let s = unsafe { (self.api.fmi2SetFMUstate)(self.component, self.saved) };
+        self.check("fmi2SetFMUstate", s, None)?;
+        self.time = self.saved_time;
+        Ok(())
     }
 
     /// After `fmi2Discard`: `Some(fmi2LastSuccessfulTime)` if `fmi2Terminated` is true.
@@ -824,6 +868,19 @@ impl Drop for Instance {
         if matches!(self.phase, Phase::StepMode | Phase::Ended) {
             if let Err(e) = self.terminate() {
                 log::warn!("{e}");
+            }
+        }
+        // After fmi2Error only fmi2FreeInstance is called (the FMU frees what it holds).
+        if !matches!(self.phase, Phase::Failed | Phase::Fatal) && !self.saved.is_null() {
+            // SAFETY: valid component and its own state, freed once (the FMU sets it to NULL).
+            let s = unsafe { (self.api.fmi2FreeFMUstate)(self.component, &mut self.saved) };
+            if s != sys::fmi2Status_fmi2OK {
+                log::warn!(
+                    "FMU \"{}\" ({}): fmi2FreeFMUstate returned {}",
+                    self.instance,
+                    self.fmu,
+                    Status::from_raw(s)
+                );
             }
         }
         if self.phase != Phase::Fatal {

@@ -7,6 +7,7 @@ use std::time::Instant;
 use anyhow::{anyhow, Context as _, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 
+use master::engine::autostep::{check_capable, AutoStep, DEFAULT_MIN_STEP, DEFAULT_TOLERANCE};
 use master::engine::{Engine, Order, Setup};
 use master::fmu::Fmu;
 use master::input::InputTable;
@@ -39,6 +40,66 @@ fn parse_level(s: &str) -> Result<log::LevelFilter, String> {
     s.parse()
         .map_err(|_| format!("{s:?} is none of off, error, warn, info, debug, trace"))
 }
+
+/// `--step H` (s) or `--step auto`.
+#[derive(Clone, Copy)]
+enum StepArg {
+    Fixed(f64),
+    Auto,
+}
+
+fn parse_step(s: &str) -> Result<StepArg, String> {
+    if s == "auto" {
+        return Ok(StepArg::Auto);
+    }
+    s.parse()
+        .map(StepArg::Fixed)
+        .map_err(|_| format!("{s:?} is neither a number of seconds nor auto"))
+}
+
+/// The error control's options of `run` and `strategy`.
+#[derive(clap::Args)]
+struct AutoArgs {
+    /// With --step auto: the largest accepted coupling-error estimate (the largest change of a
+    /// coupling input over a step, in units of its nominal; docs/master.md).
+    #[arg(long, allow_negative_numbers = true)]
+    tolerance: Option<f64>,
+    /// With --step auto: the smallest communication step, s (default 1e-6).
+    #[arg(long, allow_negative_numbers = true)]
+    min_step: Option<f64>,
+    /// With --step auto: the largest communication step, s (default: the output interval).
+    #[arg(long, allow_negative_numbers = true)]
+    max_step: Option<f64>,
+}
+
+impl AutoArgs {
+    /// The error control for `step`, or `None` for a fixed step (then none of the options may
+    /// be given).
+    fn control(&self, step: StepArg) -> Result<Option<AutoStep>> {
+        match step {
+            StepArg::Auto => Ok(Some(AutoStep {
+                min_step: self.min_step.unwrap_or(DEFAULT_MIN_STEP),
+                max_step: self.max_step,
+                ..AutoStep::new(self.tolerance.unwrap_or(DEFAULT_TOLERANCE))
+            })),
+            StepArg::Fixed(_) => {
+                for (given, flag) in [
+                    (self.tolerance.is_some(), "--tolerance"),
+                    (self.min_step.is_some(), "--min-step"),
+                    (self.max_step.is_some(), "--max-step"),
+                ] {
+                    if given {
+                        anyhow::bail!("{flag} applies to --step auto only");
+                    }
+                }
+                Ok(None)
+            }
+        }
+    }
+}
+
+/// The output grid of `--step auto` where no --output-interval is given, s.
+const AUTO_OUTPUT_INTERVAL: f64 = 0.01;
 
 #[derive(Clone, Copy, ValueEnum)]
 enum OrderArg {
@@ -99,9 +160,11 @@ enum Command {
         /// Stop time, s.
         #[arg(long, allow_negative_numbers = true)]
         stop: f64,
-        /// Communication step, s.
-        #[arg(long, allow_negative_numbers = true)]
-        step: f64,
+        /// Communication step, s, or `auto` (error-controlled, with rollback).
+        #[arg(long, allow_negative_numbers = true, value_parser = parse_step)]
+        step: StepArg,
+        #[command(flatten)]
+        auto: AutoArgs,
         /// Output folder: results.csv and summary.json.
         #[arg(long)]
         out: PathBuf,
@@ -132,9 +195,11 @@ enum Command {
         /// Stop time, s.
         #[arg(long, allow_negative_numbers = true, default_value_t = 260.0)]
         stop: f64,
-        /// Communication step, s.
-        #[arg(long, allow_negative_numbers = true, default_value_t = 0.001)]
-        step: f64,
+        /// Communication step, s, or `auto` (d only: error-controlled, with rollback).
+        #[arg(long, allow_negative_numbers = true, default_value = "0.001", value_parser = parse_step)]
+        step: StepArg,
+        #[command(flatten)]
+        auto: AutoArgs,
         /// WagonGroup's boundary.force_direction.
         #[arg(long, value_enum, default_value = "tangential")]
         force_direction: ForceDirectionArg,
@@ -188,6 +253,26 @@ fn sig(x: f64) -> String {
         )
     } else {
         format!("{x:.3e}")
+    }
+}
+
+/// The error control's counts, after a `--step auto` run.
+fn log_auto(s: &master::output::Summary) {
+    if let Some(a) = &s.autostep {
+        log::info!(
+            "--step auto (tolerance {}): {} steps accepted, {} rejected{}; steps {} .. {} s; error estimate peak {}",
+            master::output::num(a.tolerance),
+            a.accepted,
+            a.rejected,
+            if a.forced > 0 {
+                format!(", {} forced at --min-step", a.forced)
+            } else {
+                String::new()
+            },
+            a.smallest_step.map(sig).unwrap_or_else(|| "-".into()),
+            a.largest_step.map(sig).unwrap_or_else(|| "-".into()),
+            sig(a.error_peak)
+        );
     }
 }
 
@@ -289,6 +374,7 @@ fn run(cli: Cli) -> Result<()> {
             system,
             stop,
             step,
+            auto,
             out,
             order,
             starts,
@@ -299,6 +385,15 @@ fn run(cli: Cli) -> Result<()> {
             let order = match order {
                 OrderArg::GaussSeidel => Order::GaussSeidel,
                 OrderArg::Jacobi => Order::Jacobi,
+            };
+            let control = auto.control(step)?;
+            // Under --step auto the engine's grid is the output grid.
+            let (step, output_interval) = match step {
+                StepArg::Fixed(h) => (h, output_interval),
+                StepArg::Auto => {
+                    let d = output_interval.unwrap_or(AUTO_OUTPUT_INTERVAL);
+                    (d, Some(d))
+                }
             };
             let setup = prepare(
                 &system,
@@ -319,15 +414,25 @@ fn run(cli: Cli) -> Result<()> {
                 observer: Some(Box::new(RailwaySummary::new())),
                 ..setup
             };
+            if control.is_some() {
+                check_capable(&setup)?;
+            }
             let engine = Engine::initialize(setup)?;
             log::debug!(
                 "Initialization Mode: connected values agreed after {} passes",
                 engine.init_passes()
             );
-            let s = engine.run()?;
+            let s = match &control {
+                None => engine.run()?,
+                Some(a) => engine.run_auto(&AutoStep {
+                    history: Some(out.join("steps.csv")),
+                    ..a.clone()
+                })?,
+            };
             let path = out.join("summary.json");
             s.write(&path)
                 .with_context(|| format!("cannot write {}", path.display()))?;
+            log_auto(&s);
             log::info!(
                 "{} steps of {} s ({}) in {} s wall ({} s CPU, {} x real time); wrote {}",
                 s.steps,
@@ -345,6 +450,7 @@ fn run(cli: Cli) -> Result<()> {
             out,
             stop,
             step,
+            auto,
             force_direction,
             order,
             fmu_dir,
@@ -359,7 +465,13 @@ fn run(cli: Cli) -> Result<()> {
                 OrderArg::GaussSeidel => Order::GaussSeidel,
                 OrderArg::Jacobi => Order::Jacobi,
             };
-            let s = master::strategy::run(&StrategyOptions {
+            let control = auto.control(step)?;
+            let step = match step {
+                StepArg::Fixed(h) => h,
+                // The output grid (results.csv's 10 ms rows).
+                StepArg::Auto => AUTO_OUTPUT_INTERVAL,
+            };
+            let options = StrategyOptions {
                 strategy,
                 out_dir: &out,
                 stop,
@@ -372,7 +484,9 @@ fn run(cli: Cli) -> Result<()> {
                 fmu_dir: &fmu_dir,
                 debug_logging: cli.debug_logging,
                 progress: !cli.no_progress,
-            })?;
+            };
+            let s = master::strategy::run_with(&options, control.as_ref())?;
+            log_auto(&s);
             log::info!(
                 "strategy {}: {} steps of {} s in {} s wall ({} s CPU, {} x real time); wrote {}",
                 s.strategy,

@@ -208,6 +208,31 @@ pub struct Summary {
     /// Filled by an observer (the railway summary, [`crate::railway`]): peak Y/Q per wagon
     /// and curve; `null` for runs without wagons.
     pub peak_yq: Option<BTreeMap<String, BTreeMap<String, f64>>>,
+    /// The error-controlled step's counts (`--step auto`); absent for a fixed step.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub autostep: Option<AutoStepSummary>,
+}
+
+/// What a `--step auto` run did ([`crate::engine::autostep`]).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct AutoStepSummary {
+    /// The tolerance on the coupling-error estimate (dimensionless, in nominal units).
+    pub tolerance: f64,
+    /// The bounds of the step, s.
+    pub min_step: f64,
+    pub max_step: f64,
+    /// Steps accepted (including forced ones) and rejected (rolled back and retried).
+    pub accepted: u64,
+    pub rejected: u64,
+    /// Steps accepted at the minimum step with the estimate above the tolerance.
+    pub forced: u64,
+    /// The smallest and largest accepted step, s.
+    pub smallest_step: Option<f64>,
+    pub largest_step: Option<f64>,
+    /// The largest estimate of an accepted step.
+    pub error_peak: f64,
+    /// The steps were replayed from a history (no error control).
+    pub replayed: bool,
 }
 
 impl Summary {

@@ -25,6 +25,7 @@ use std::time::Instant;
 use anyhow::{anyhow, bail, Context as _, Result};
 use model_description::{Causality, ModelDescription};
 
+use crate::engine::autostep::{check_capable, AutoStep};
 use crate::engine::{Columns, ComponentSpec, Engine, Order, Setup};
 use crate::fmu::Fmu;
 use crate::input::InputTable;
@@ -198,6 +199,18 @@ pub fn result_columns(md: &ModelDescription) -> Result<Vec<String>> {
 
 /// Runs one strategy; writes `DIR/results.csv` and `DIR/summary.json`, returns the summary.
 pub fn run(o: &StrategyOptions<'_>) -> Result<Summary> {
+    run_with(o, None)
+}
+
+/// [`run`], with the error-controlled step (`--step auto`) when `auto` is given: d only, its
+/// output grid `o.step` (s); the step history goes to `DIR/steps.csv`.
+pub fn run_with(o: &StrategyOptions<'_>, auto: Option<&AutoStep>) -> Result<Summary> {
+    if auto.is_some() && o.strategy != Strategy::D {
+        bail!(
+            "--step auto: strategy {} runs one FMU at a time, with no coupling to control; it applies to d only",
+            o.strategy.as_str()
+        );
+    }
     if o.strategy != Strategy::D && o.order == Order::Jacobi {
         bail!(
             "--order jacobi: strategy {} runs one FMU at a time; the ordering applies to d only",
@@ -210,7 +223,7 @@ pub fn run(o: &StrategyOptions<'_>) -> Result<Summary> {
         Strategy::A => run_a(o)?,
         Strategy::B => run_wagons_alone(o, "single_dof")?,
         Strategy::C => run_wagons_alone(o, "big_masses")?,
-        Strategy::D => run_d(o)?,
+        Strategy::D => run_d(o, auto)?,
     };
     summary.strategy = o.strategy.as_str().to_string();
     summary.force_direction = Some(o.force_direction.as_str().to_string());
@@ -423,7 +436,7 @@ pub fn strategy_d_system(fmu_dir: &Path) -> Result<SystemDescription> {
 }
 
 /// d: TrainLTD and WagonGroup coupled by the master.
-fn run_d(o: &StrategyOptions<'_>) -> Result<Summary> {
+fn run_d(o: &StrategyOptions<'_>, auto: Option<&AutoStep>) -> Result<Summary> {
     let loading_started = Instant::now();
     let sys = strategy_d_system(o.fmu_dir)?;
     let wagons = sys
@@ -465,5 +478,15 @@ fn run_d(o: &StrategyOptions<'_>) -> Result<Summary> {
     // Named as the WagonGroup variables, as in a, b and c.
     setup.prefix_columns = false;
     setup.observer = Some(Box::new(RailwaySummary::new()));
-    Engine::initialize(setup)?.run()
+    match auto {
+        None => Engine::initialize(setup)?.run(),
+        Some(a) => {
+            check_capable(&setup)?;
+            let a = AutoStep {
+                history: Some(o.out_dir.join("steps.csv")),
+                ..a.clone()
+            };
+            Engine::initialize(setup)?.run_auto(&a)
+        }
+    }
 }

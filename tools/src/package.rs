@@ -202,6 +202,13 @@ fn fmus() -> Vec<FmuSpec> {
             test_only: true,
             describe: describe::<stepper::Stepper>,
         },
+        FmuSpec {
+            identifier: "Oscillator",
+            package: "oscillator-fmu",
+            resources: &[],
+            test_only: true,
+            describe: describe::<oscillator::Oscillator>,
+        },
     ]
 }
 

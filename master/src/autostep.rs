@@ -1,0 +1,629 @@
+//! The error-controlled communication step (`--step auto`): a child module of
+//! [`crate::engine`], so that it drives the same components, bus, observer and CSV sink as the
+//! fixed-step loop without widening the engine's interface.
+//!
+//! The engine's fixed grid (`Setup::step`) is here the *output grid*: the master lands exactly
+//! on every grid point and chooses the communication steps between them.
+//!
+//! One communication step from t: every FMU's state is saved (`fmi2GetFMUstate`, the
+//! allocation reused after the first), the components step to t + h as the fixed loop steps
+//! them (Gauss-Seidel or Jacobi, on the loop's thread), with `noSetFMUStatePriorToCurrentPoint
+//! = false` (the master may restore the state it saved at t), and the coupling error is
+//! estimated from the exchanged values:
+//!
+//! err = max over connected Real inputs i of |a_i| |y_i(t + h) - y_i(t)| / scale_i
+//!
+//! where y_i is the source output feeding input i, a_i the connection's unit-conversion factor
+//! (1 without one), and scale_i the input's `nominal` (else the source output's, else 1, FMI's
+//! default nominal). Each FMU held its input constant over the step, at its partner's value at t
+//! (Jacobi, and the components stepped before the source under Gauss-Seidel) or at t + h (those
+//! stepped after it); against the partner's output taken as linear over the step, the held
+//! value is off by up to |y_i(t + h) - y_i(t)| either way: the estimate is that deviation in
+//! units of the variable's typical magnitude, the largest over the inputs. A zero-order hold's
+//! deviation is first order in h (p = 0), so the controller is
+//!
+//! h_new = h clamp(SAFETY (tol / err)^(1/(p+1)), MIN_FACTOR, MAX_FACTOR)
+//!
+//! with SAFETY 0.9, factors 0.2..2, bounded by `--min-step` and `--max-step` (and the next
+//! output point). err > tol: the states are restored (`fmi2SetFMUstate`), the exchanged values
+//! put back, and the step retried with h_new (a rejection); at the minimum step the step is
+//! accepted anyway (counted as forced, a warning at the first). Discrete (Integer, Boolean)
+//! connections are exchanged but not in the norm.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+use anyhow::{bail, Context as _, Result};
+use model_description::VariableType;
+
+use super::{progress, Bus, Comp, Engine, Order, Setup};
+use crate::fmi::CallError;
+use crate::output::{num, AutoStepSummary, Summary};
+
+/// Safety factor of the step-size controller.
+pub const SAFETY: f64 = 0.9;
+/// The step never shrinks below this factor per retry ...
+pub const MIN_FACTOR: f64 = 0.2;
+/// ... nor grows beyond this one per accepted step.
+pub const MAX_FACTOR: f64 = 2.0;
+/// Order of the held inputs' deviation in h, minus one (zero-order hold: err ~ h).
+pub const HOLD_ORDER: i32 = 0;
+
+/// The default tolerance of `--step auto` (chosen on the reference system, docs/master.md).
+pub const DEFAULT_TOLERANCE: f64 = 1e-3;
+/// The default smallest communication step, s.
+pub const DEFAULT_MIN_STEP: f64 = 1e-6;
+
+/// What `--step auto` asks for.
+#[derive(Debug, Clone)]
+pub struct AutoStep {
+    /// Largest accepted coupling-error estimate (the norm of the module doc, dimensionless).
+    pub tolerance: f64,
+    /// Smallest communication step, s.
+    pub min_step: f64,
+    /// Largest communication step, s (`None`: the output grid's step).
+    pub max_step: Option<f64>,
+    /// The first step tried, s (`None`: the largest).
+    pub first_step: Option<f64>,
+    /// Replay these step end times (s, increasing, the output grid's points among them)
+    /// without error control, saving or restoring (`noSetFMUStatePriorToCurrentPoint = true`):
+    /// the accepted steps of an earlier run, to check that its rollbacks left no trace.
+    pub replay: Option<Vec<f64>>,
+    /// Where to write the step history (`time,step,error,rejected` per accepted step);
+    /// `None`: not written.
+    pub history: Option<PathBuf>,
+}
+
+impl AutoStep {
+    /// The defaults with this tolerance.
+    pub fn new(tolerance: f64) -> AutoStep {
+        AutoStep {
+            tolerance,
+            min_step: DEFAULT_MIN_STEP,
+            max_step: None,
+            first_step: None,
+            replay: None,
+            history: None,
+        }
+    }
+
+    /// Checks the numbers against the output grid's step `grid` (s).
+    fn check(&self, grid: f64) -> Result<f64> {
+        if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
+            bail!(
+                "--tolerance {}: must be a positive number",
+                num(self.tolerance)
+            );
+        }
+        if !(self.min_step.is_finite() && self.min_step > 0.0) {
+            bail!(
+                "--min-step {}: must be a positive number of seconds",
+                num(self.min_step)
+            );
+        }
+        let max = self.max_step.unwrap_or(grid);
+        if !(max.is_finite() && max > 0.0) {
+            bail!(
+                "--max-step {}: must be a positive number of seconds",
+                num(max)
+            );
+        }
+        if max < self.min_step {
+            bail!(
+                "--max-step {} s is below --min-step {} s",
+                num(max),
+                num(self.min_step)
+            );
+        }
+        Ok(max.min(grid))
+    }
+}
+
+/// Refuses `--step auto` for a system with an FMU that cannot restore its state or take
+/// variable steps, naming it (call before instantiating: cheap).
+pub fn check_capable(setup: &Setup) -> Result<()> {
+    for c in &setup.components {
+        let cs = c.fmu.description.co_simulation.as_ref();
+        let missing: Vec<&str> = [
+            (
+                "canGetAndSetFMUstate",
+                cs.is_some_and(|cs| cs.can_get_and_set_fmu_state),
+            ),
+            (
+                "canHandleVariableCommunicationStepSize",
+                cs.is_some_and(|cs| cs.can_handle_variable_communication_step_size),
+            ),
+        ]
+        .into_iter()
+        .filter(|(_, has)| !has)
+        .map(|(n, _)| n)
+        .collect();
+        if !missing.is_empty() {
+            bail!(
+                "--step auto: FMU \"{}\" ({}) does not declare {} in its modelDescription, so the master cannot roll its steps back; use a fixed --step",
+                c.name,
+                c.fmu.file_name,
+                missing.join(" and ")
+            );
+        }
+    }
+    Ok(())
+}
+
+/// One Real input in the error norm: its bus slot and the weight |a| / scale.
+struct Term {
+    slot: usize,
+    weight: f64,
+}
+
+fn real_nominal(v: &model_description::ScalarVariable) -> Option<f64> {
+    match &v.kind {
+        VariableType::Real { nominal, .. } => *nominal,
+        _ => None,
+    }
+}
+
+/// The error norm's terms, from every component's connected Real inputs.
+fn terms(comps: &[Comp]) -> Vec<Term> {
+    let mut out = Vec::new();
+    for c in comps {
+        let md = &c.fmu.description;
+        for (i, (&vr, &slot)) in c.in_real.batch.vrs.iter().zip(&c.in_real.src).enumerate() {
+            let a = c
+                .in_real
+                .convert
+                .iter()
+                .find(|(j, _, _)| *j == i)
+                .map_or(1.0, |(_, a, _)| *a);
+            let input = md
+                .model_variables
+                .iter()
+                .find(|v| v.value_reference == vr && real_nominal(v).is_some());
+            let scale = input.and_then(real_nominal).or_else(|| {
+                // The source output's nominal, converted into the input's unit.
+                source_nominal(comps, slot).map(|n| n * a.abs())
+            });
+            out.push(Term {
+                slot,
+                weight: a.abs() / scale.unwrap_or(1.0),
+            });
+        }
+    }
+    out
+}
+
+fn source_nominal(comps: &[Comp], slot: usize) -> Option<f64> {
+    comps.iter().find_map(|c| {
+        let i = slot.checked_sub(c.out_real_off)?;
+        let vr = *c.out_real.get(i)?;
+        c.fmu
+            .description
+            .model_variables
+            .iter()
+            .filter(|v| v.value_reference == vr)
+            .find_map(real_nominal)
+    })
+}
+
+#[inline]
+fn estimate(terms: &[Term], before: &[f64], after: &[f64]) -> f64 {
+    terms.iter().fold(0.0, |m: f64, t| {
+        let e = t.weight * (after[t.slot] - before[t.slot]).abs();
+        // A NaN output is an error of its own kind: never accepted as small.
+        if e.is_nan() {
+            f64::INFINITY
+        } else {
+            m.max(e)
+        }
+    })
+}
+
+/// The controller's factor for an estimate `err` against `tol`.
+#[inline]
+pub fn factor(err: f64, tol: f64) -> f64 {
+    if err == 0.0 {
+        return MAX_FACTOR;
+    }
+    (SAFETY * (tol / err).powf(1.0 / f64::from(HOLD_ORDER + 1))).clamp(MIN_FACTOR, MAX_FACTOR)
+}
+
+/// One communication step of every component from `t` to `t + h` (s), as the fixed loop's
+/// `Sequential` steps them, with `noSetFMUStatePriorToCurrentPoint = no_set_prior`.
+#[inline]
+fn step_all(
+    comps: &mut [Comp],
+    order: Order,
+    bus: &mut Bus,
+    t: f64,
+    h: f64,
+    no_set_prior: bool,
+) -> Result<(), CallError> {
+    match order {
+        Order::GaussSeidel => {
+            for c in comps.iter_mut() {
+                c.set_inputs(bus)?;
+                c.set_table_inputs(t)?;
+                c.inst.do_step_with(t, h, no_set_prior)?;
+                c.get_outputs(bus)?;
+            }
+        }
+        Order::Jacobi => {
+            for c in comps.iter_mut() {
+                c.set_inputs(bus)?;
+                c.set_table_inputs(t)?;
+                c.inst.do_step_with(t, h, no_set_prior)?;
+            }
+            for c in comps.iter_mut() {
+                c.get_outputs(bus)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// One accepted step of the history.
+struct Accepted {
+    t_end: f64,
+    h: f64,
+    err: f64,
+    rejected: u32,
+}
+
+/// Counts of a run.
+#[derive(Default)]
+struct Stats {
+    accepted: u64,
+    rejected: u64,
+    forced: u64,
+    h_min: f64,
+    h_max: f64,
+    err_peak: f64,
+    history: Vec<Accepted>,
+}
+
+impl Engine {
+    /// Runs with the error-controlled step (module doc); writes the CSV, terminates the FMUs,
+    /// returns the summary (with its `autostep` part). The output rows are those of the fixed
+    /// grid of the setup's step.
+    pub fn run_auto(mut self, a: &AutoStep) -> Result<Summary> {
+        let max_step = a.check(self.step)?;
+        let result = self.auto_steps(a, max_step);
+        let sink = self.sink.take().expect("open sink");
+        let written = sink.finish();
+        let (wall, cpu, end, stats) = result?;
+        written?;
+        for c in &mut self.comps {
+            c.inst.terminate()?;
+        }
+        let simulated = match end {
+            Some(t_end) => t_end - self.start,
+            None => self.steps as f64 * self.step,
+        };
+        if let Some(path) = &a.history {
+            write_history(path, &stats.history)?;
+        }
+        let mut summary = Summary {
+            strategy: self.strategy.clone(),
+            // The mean accepted step.
+            step: if stats.accepted > 0 {
+                simulated / stats.accepted as f64
+            } else {
+                self.step
+            },
+            simulated_s: simulated,
+            init_s: self.init_s,
+            wall_s: wall,
+            cpu_s: cpu,
+            rt_factor: (simulated > 0.0).then(|| wall / simulated),
+            steps: stats.accepted,
+            bodies: self.bodies,
+            dofs: self.dofs,
+            force_direction: None,
+            order: None,
+            peak_yq: None,
+            autostep: Some(AutoStepSummary {
+                tolerance: a.tolerance,
+                min_step: a.min_step,
+                max_step,
+                accepted: stats.accepted,
+                rejected: stats.rejected,
+                forced: stats.forced,
+                smallest_step: (stats.accepted > 0).then_some(stats.h_min),
+                largest_step: (stats.accepted > 0).then_some(stats.h_max),
+                error_peak: stats.err_peak,
+                replayed: a.replay.is_some(),
+            }),
+        };
+        if let Some(o) = self.observer.as_mut() {
+            o.finish(&mut summary);
+        }
+        Ok(summary)
+    }
+
+    /// Wall and CPU time of the steps, `Some(end time)` if an FMU ended the simulation early,
+    /// and the counts.
+    #[allow(clippy::type_complexity)]
+    fn auto_steps(
+        &mut self,
+        a: &AutoStep,
+        max_step: f64,
+    ) -> Result<(f64, f64, Option<f64>, Stats)> {
+        let show = self.progress && std::io::IsTerminal::is_terminal(&std::io::stderr());
+        let done = AtomicU64::new(0);
+        let (stop_tx, stop_rx) = std::sync::mpsc::channel::<()>();
+        let total = self.steps;
+        let mut comps = std::mem::take(&mut self.comps);
+        let r = std::thread::scope(|scope| {
+            if show {
+                let done = &done;
+                scope.spawn(move || progress(total, done, stop_rx));
+            }
+            let cpu0 = crate::cputime::process_cpu_seconds();
+            let wall0 = Instant::now();
+            let mut stats = Stats {
+                h_min: f64::INFINITY,
+                ..Stats::default()
+            };
+            let result = match &a.replay {
+                Some(ends) => self.replay_loop(&mut comps, ends, &done, &mut stats),
+                None => self.auto_loop(&mut comps, a, max_step, &done, &mut stats),
+            };
+            let wall = wall0.elapsed().as_secs_f64();
+            let cpu = ((crate::cputime::process_cpu_seconds() - cpu0) * 1e9).round() / 1e9;
+            drop(stop_tx);
+            result.map(|end| (wall, cpu, end, stats))
+        });
+        self.comps = comps;
+        r
+    }
+
+    /// After an accepted step to `t_next` (s): observe, record at output points.
+    #[inline]
+    fn after_step(
+        &mut self,
+        comps: &mut Vec<Comp>,
+        t_next: f64,
+        output_point: bool,
+        since_output: &mut u64,
+    ) -> Result<()> {
+        self.observe_with(comps, t_next)?;
+        if output_point {
+            *since_output += 1;
+            if *since_output == self.output_every {
+                *since_output = 0;
+                self.record_with(comps, t_next)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// An FMU ended the simulation at `t_end` (s): the row there, as the fixed loop does.
+    fn ended(&mut self, comps: &mut Vec<Comp>, e: &CallError, t_end: f64) -> Result<Option<f64>> {
+        log::warn!(
+            "FMU \"{}\" ({}) ended the simulation at t = {} s (fmi2DoStep returned fmi2Discard with fmi2Terminated; see its log above); the run ends there",
+            e.instance,
+            e.fmu,
+            num(t_end)
+        );
+        self.observe_with(comps, t_end)?;
+        self.record_with(comps, t_end)?;
+        Ok(Some(t_end))
+    }
+
+    fn auto_loop(
+        &mut self,
+        comps: &mut Vec<Comp>,
+        a: &AutoStep,
+        max_step: f64,
+        done: &AtomicU64,
+        stats: &mut Stats,
+    ) -> Result<Option<f64>> {
+        let terms = terms(comps);
+        let order = self.order;
+        let tol = a.tolerance;
+        let min_step = a.min_step;
+        let mut before = Bus {
+            real: self.bus.real.clone(),
+            int: self.bus.int.clone(),
+            boolean: self.bus.boolean.clone(),
+        };
+        let mut h_ctrl = a.first_step.unwrap_or(max_step).clamp(min_step, max_step);
+        let mut since_output = 0u64;
+        let mut t = self.start;
+        for k in 0..self.steps {
+            let t_grid = self.start + (k + 1) as f64 * self.step;
+            let mut at_grid = false;
+            while !at_grid {
+                let remaining = t_grid - t;
+                // Land on the grid point; split the last two steps evenly rather than leave
+                // a sliver.
+                let mut h = if remaining <= h_ctrl * (1.0 + 1e-9) {
+                    remaining
+                } else if remaining < 2.0 * h_ctrl {
+                    0.5 * remaining
+                } else {
+                    h_ctrl
+                };
+                for c in comps.iter_mut() {
+                    c.inst.save_state()?;
+                }
+                before.real.copy_from_slice(&self.bus.real);
+                before.int.copy_from_slice(&self.bus.int);
+                before.boolean.copy_from_slice(&self.bus.boolean);
+                let mut rejected = 0u32;
+                let err = loop {
+                    let lands = h >= remaining;
+                    let t_next = if lands { t_grid } else { t + h };
+                    if let Err(e) = step_all(comps, order, &mut self.bus, t, t_next - t, false) {
+                        return match e.ended_at {
+                            Some(t_end) => self.ended(comps, &e, t_end),
+                            None => Err(e.into()),
+                        };
+                    }
+                    let err = estimate(&terms, &before.real, &self.bus.real);
+                    if err <= tol {
+                        break err;
+                    }
+                    if h <= min_step * (1.0 + 1e-9) {
+                        if stats.forced == 0 {
+                            log::warn!(
+                                "--step auto: at t = {} s the coupling-error estimate {err:.3e} exceeds the tolerance {tol:e} at the smallest step {} s; accepted anyway (counted in the summary as forced)",
+                                num(t),
+                                num(min_step)
+                            );
+                        }
+                        stats.forced += 1;
+                        break err;
+                    }
+                    let h_new = (h * factor(err, tol)).max(min_step);
+                    log::debug!(
+                        "--step auto: rejected the step from t = {} s of {} s: estimate {err:.3e} > tolerance {tol:e}; retrying with {} s",
+                        num(t),
+                        num(t_next - t),
+                        num(h_new)
+                    );
+                    for c in comps.iter_mut() {
+                        c.inst.restore_state()?;
+                    }
+                    self.bus.real.copy_from_slice(&before.real);
+                    self.bus.int.copy_from_slice(&before.int);
+                    self.bus.boolean.copy_from_slice(&before.boolean);
+                    stats.rejected += 1;
+                    rejected += 1;
+                    h = h_new;
+                };
+                at_grid = h >= remaining;
+                let t_next = if at_grid { t_grid } else { t + h };
+                let used = t_next - t;
+                // A step shortened to land on the grid does not cap the next one's growth.
+                let basis = if rejected == 0 {
+                    used.max(h_ctrl)
+                } else {
+                    used
+                };
+                h_ctrl = (used * factor(err, tol))
+                    .min(basis * MAX_FACTOR)
+                    .clamp(min_step, max_step);
+                stats.accepted += 1;
+                stats.h_min = stats.h_min.min(used);
+                stats.h_max = stats.h_max.max(used);
+                stats.err_peak = stats.err_peak.max(err);
+                if a.history.is_some() {
+                    stats.history.push(Accepted {
+                        t_end: t_next,
+                        h: used,
+                        err,
+                        rejected,
+                    });
+                }
+                self.after_step(comps, t_next, at_grid, &mut since_output)?;
+                t = t_next;
+            }
+            done.store(k + 1, Ordering::Relaxed);
+        }
+        Ok(None)
+    }
+
+    fn replay_loop(
+        &mut self,
+        comps: &mut Vec<Comp>,
+        ends: &[f64],
+        done: &AtomicU64,
+        stats: &mut Stats,
+    ) -> Result<Option<f64>> {
+        let mut since_output = 0u64;
+        let mut t = self.start;
+        let mut next = ends.iter().copied().peekable();
+        for k in 0..self.steps {
+            let t_grid = self.start + (k + 1) as f64 * self.step;
+            loop {
+                let t_next = match next.next() {
+                    Some(x) if x > t && x <= t_grid => x,
+                    Some(x) => bail!(
+                        "replay: step end {} s is not between {} s and the next output point {} s",
+                        num(x),
+                        num(t),
+                        num(t_grid)
+                    ),
+                    None => bail!("replay: no step end after {} s", num(t)),
+                };
+                if let Err(e) = step_all(comps, self.order, &mut self.bus, t, t_next - t, true) {
+                    return match e.ended_at {
+                        Some(t_end) => self.ended(comps, &e, t_end),
+                        None => Err(e.into()),
+                    };
+                }
+                let h = t_next - t;
+                stats.accepted += 1;
+                stats.h_min = stats.h_min.min(h);
+                stats.h_max = stats.h_max.max(h);
+                let at_grid = t_next == t_grid;
+                self.after_step(comps, t_next, at_grid, &mut since_output)?;
+                t = t_next;
+                if at_grid {
+                    break;
+                }
+            }
+            done.store(k + 1, Ordering::Relaxed);
+        }
+        Ok(None)
+    }
+}
+
+fn write_history(path: &std::path::Path, history: &[Accepted]) -> Result<()> {
+    let mut text = String::with_capacity(40 * history.len() + 32);
+    text.push_str("time,step,error,rejected\n");
+    for s in history {
+        let _ = writeln!(
+            text,
+            "{},{},{},{}",
+            num(s.t_end),
+            num(s.h),
+            num(s.err),
+            s.rejected
+        );
+    }
+    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Reads the step end times of a step history written by a run (its `time` column).
+pub fn read_history(path: &std::path::Path) -> Result<Vec<f64>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    text.lines()
+        .enumerate()
+        .skip(1)
+        .map(|(i, line)| {
+            let cell = line.split(',').next().unwrap_or("");
+            cell.parse::<f64>()
+                .with_context(|| format!("{}: line {}: time {cell:?}", path.display(), i + 1))
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn factor_is_bounded_and_first_order() {
+        // err ~ h: halving the estimate's excess halves the step, within the bounds.
+        assert_eq!(factor(0.0, 1e-3), MAX_FACTOR);
+        assert!((factor(1e-3, 1e-3) - SAFETY).abs() < 1e-15);
+        assert!((factor(2e-3, 1e-3) - 0.45).abs() < 1e-15);
+        assert_eq!(factor(1.0, 1e-3), MIN_FACTOR);
+        assert_eq!(factor(1e-9, 1e-3), MAX_FACTOR);
+    }
+
+    #[test]
+    fn nan_estimate_is_never_small() {
+        let t = [Term {
+            slot: 0,
+            weight: 1.0,
+        }];
+        assert_eq!(estimate(&t, &[0.0], &[f64::NAN]), f64::INFINITY);
+        assert_eq!(estimate(&t, &[1.0], &[0.5]), 0.5);
+    }
+}

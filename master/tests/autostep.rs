@@ -1,0 +1,291 @@
+//! `--step auto` on a system with a known coupling error: two Oscillator FMUs
+//! (`master/systems/two_masses.ssd`, needs `target/fmu-test/Oscillator.fmu`, which `tools/test`
+//! packs), against the monolithic solution of the same linear system computed here without the
+//! FMUs; rollback leaves no trace; FMUs without FMU state are refused.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use common::{build_cstepper, chain_ssd, p, railcosim, read_csv, Variant};
+use master::engine::autostep::{read_history, AutoStep};
+use master::engine::{Engine, Order};
+use master::system::{prepare, RunOptions};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn system() -> PathBuf {
+    let fmu = root().join("target/fmu-test/Oscillator.fmu");
+    assert!(
+        fmu.is_file(),
+        "{} is missing: pack the FMUs first (`cargo run --release -p tools -- package`; tools/test does)",
+        fmu.display()
+    );
+    root().join("master/systems/two_masses.ssd")
+}
+
+/// The two masses of two_masses.ssd as one system: x1'' = (-k x1 - c1 v1 + kc (x2 - x1)) / m,
+/// x2'' = (-k x2 - c2 v2 + kc (x1 - x2)) / m, by classic Runge-Kutta at 1e-5 s (its error,
+/// ~(w h)^4 per unit time with w = 30 rad/s, is below 1e-12 m: nothing next to the coupling
+/// errors measured). Returns x1, x2 at every 0.01 s from 0 to `stop`.
+fn monolithic(stop: f64) -> Vec<(f64, f64)> {
+    let (m, k, kc, c1, c2) = (1.0, 100.0, 400.0, 0.0, 0.5);
+    let f = |s: [f64; 4]| {
+        let [x1, v1, x2, v2] = s;
+        [
+            v1,
+            (-k * x1 - c1 * v1 + kc * (x2 - x1)) / m,
+            v2,
+            (-k * x2 - c2 * v2 + kc * (x1 - x2)) / m,
+        ]
+    };
+    let add = |a: [f64; 4], b: [f64; 4], h: f64| [0, 1, 2, 3].map(|i| a[i] + h * b[i]);
+    let mut s = [0.1, 0.0, 0.0, 0.0];
+    let per_row = 1000;
+    let h = 0.01 / per_row as f64;
+    let rows = (stop / 0.01).round() as usize;
+    let mut out = vec![(s[0], s[2])];
+    for _ in 0..rows {
+        for _ in 0..per_row {
+            let k1 = f(s);
+            let k2 = f(add(s, k1, h / 2.0));
+            let k3 = f(add(s, k2, h / 2.0));
+            let k4 = f(add(s, k3, h));
+            s = [0, 1, 2, 3].map(|i| s[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+        }
+        out.push((s[0], s[2]));
+    }
+    out
+}
+
+/// `railcosim run two_masses.ssd --stop STOP` with `args`, into `out`: (header, rows,
+/// summary, stderr).
+fn run(
+    out: &Path,
+    stop: &str,
+    args: &[&str],
+) -> (Vec<String>, Vec<Vec<f64>>, serde_json::Value, String) {
+    let sys = system();
+    let mut all = vec!["run", p(&sys), "--stop", stop, "--out", p(out)];
+    all.extend_from_slice(args);
+    let (ok, _, err) = railcosim(&all);
+    assert!(ok, "{err}");
+    let (h, rows) = read_csv(&out.join("results.csv"));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    (h, rows, summary, err)
+}
+
+/// The largest difference of A.x and B.x from the monolithic solution, m.
+fn error_against(h: &[String], rows: &[Vec<f64>], reference: &[(f64, f64)]) -> f64 {
+    let ia = h.iter().position(|n| n == "A.x").unwrap();
+    let ib = h.iter().position(|n| n == "B.x").unwrap();
+    assert_eq!(rows.len(), reference.len(), "one row per 0.01 s");
+    rows.iter()
+        .zip(reference)
+        .map(|(r, (a, b))| (r[ia] - a).abs().max((r[ib] - b).abs()))
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn the_controller_meets_the_tolerance_and_rolls_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let reference = monolithic(2.0);
+    let mut errors = vec![];
+    for (tol, name) in [("1e-2", "coarse"), ("1e-3", "fine")] {
+        let out = dir.path().join(name);
+        let (h, rows, summary, stderr) = run(
+            &out,
+            "2",
+            &["--step", "auto", "--tolerance", tol, "--log-level", "debug"],
+        );
+        let a = &summary["autostep"];
+        let tol: f64 = tol.parse().unwrap();
+        // The first step is the output interval (10 ms): A's position moves ~0.03 m in it
+        // (0.3 nominal units), far above both tolerances, so the controller must roll back.
+        let rejected = a["rejected"].as_u64().unwrap();
+        assert!(rejected >= 1, "{a}");
+        assert_eq!(a["forced"], 0, "{a}");
+        // Every rejection is printed at --log-level debug.
+        assert_eq!(
+            stderr.matches("rejected the step").count() as u64,
+            rejected,
+            "{stderr}"
+        );
+        // Every accepted step's estimate is within the tolerance (the history and the peak).
+        let peak = a["error_peak"].as_f64().unwrap();
+        assert!(peak <= tol && peak > 0.5 * tol, "{a}");
+        let hist = std::fs::read_to_string(out.join("steps.csv")).unwrap();
+        let mut n = 0;
+        for line in hist.lines().skip(1) {
+            let cells: Vec<f64> = line.split(',').map(|c| c.parse().unwrap()).collect();
+            assert!(cells[2] <= tol, "{line}");
+            n += 1;
+        }
+        assert_eq!(n, a["accepted"].as_u64().unwrap());
+        assert_eq!(summary["steps"], a["accepted"]);
+        // The step varies within its bounds and lands on the 10 ms rows.
+        let (lo, hi) = (
+            a["smallest_step"].as_f64().unwrap(),
+            a["largest_step"].as_f64().unwrap(),
+        );
+        assert!(lo >= 1e-6 && hi <= 0.01 && lo < hi, "{a}");
+        assert_eq!(rows.len(), 201);
+        for (i, r) in rows.iter().enumerate() {
+            assert!(
+                (r[0] - i as f64 * 0.01).abs() < 1e-12,
+                "row {i} at {}",
+                r[0]
+            );
+        }
+        errors.push((error_against(&h, &rows, &reference), rejected));
+    }
+    // The coupling error falls with the tolerance: a zero-order hold's error is first order in
+    // h, and the controller keeps h ~ tol, so a tenth of the tolerance gives about a tenth of
+    // the error (measured 0.107; asserted below 0.2).
+    let (coarse, fine) = (errors[0].0, errors[1].0);
+    assert!(fine < 0.2 * coarse, "{errors:?}");
+    // At 1e-3 no coupling input moves more than 1e-4 m (tol x its 0.1 m nominal) in a step;
+    // the positions' error from the monolithic solution stays of that order over the 2 s
+    // (measured 1.25e-4 m; asserted within twice the per-step bound).
+    assert!(fine < 2.0 * 1e-3 * 0.1, "{errors:?}");
+}
+
+#[test]
+fn auto_is_as_accurate_as_a_fixed_step_of_its_mean_step() {
+    // The error of the controlled run against that of a fixed step as long as its mean step:
+    // on this system, whose coupling moves all the time, the two are alike (measured 1.25e-4
+    // against 1.3e-4 m); the controller must not be worse than twice the fixed step's.
+    let dir = tempfile::tempdir().unwrap();
+    let reference = monolithic(2.0);
+    let (h, rows, summary, _) = run(
+        &dir.path().join("auto"),
+        "2",
+        &["--step", "auto", "--tolerance", "1e-3"],
+    );
+    let auto = error_against(&h, &rows, &reference);
+    let mean = summary["step"].as_f64().unwrap();
+    // A fixed step of the mean step (on the 10 ms grid: the multiple of 1e-5 s nearest).
+    let fixed = (mean / 1e-5).round() * 1e-5;
+    let fixed = format!("{}", 0.01 / (0.01 / fixed).round());
+    let (hf, rf, _, _) = run(
+        &dir.path().join("fixed"),
+        "2",
+        &["--step", &fixed, "--output-interval", "0.01"],
+    );
+    let fixed_err = error_against(&hf, &rf, &reference);
+    assert!(
+        auto < 2.0 * fixed_err,
+        "auto {auto}, fixed {fixed} s: {fixed_err}"
+    );
+}
+
+#[test]
+fn rollback_leaves_no_trace() {
+    // A run with rejections, replayed on its accepted steps without saving or restoring any
+    // state: the same numbers bit for bit, so a rolled-back step left nothing in the FMUs.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("auto");
+    let (_, _, summary, _) = run(&out, "1", &["--step", "auto", "--tolerance", "1e-3"]);
+    assert!(summary["autostep"]["rejected"].as_u64().unwrap() >= 1);
+    let ends = read_history(&out.join("steps.csv")).unwrap();
+    let replay = dir.path().join("replay");
+    let setup = prepare(
+        &system(),
+        &RunOptions {
+            stop: 1.0,
+            step: 0.01,
+            out_dir: &replay,
+            order: Order::GaussSeidel,
+            starts: &[],
+            output_interval: Some(0.01),
+            outputs: None,
+            debug_logging: false,
+            progress: false,
+            strategy: None,
+        },
+    )
+    .unwrap();
+    let s = Engine::initialize(setup)
+        .unwrap()
+        .run_auto(&AutoStep {
+            replay: Some(ends.clone()),
+            ..AutoStep::new(1e-3)
+        })
+        .unwrap();
+    assert_eq!(s.steps as usize, ends.len());
+    let a = std::fs::read(out.join("results.csv")).unwrap();
+    let b = std::fs::read(replay.join("results.csv")).unwrap();
+    assert_eq!(a, b, "results.csv differ");
+}
+
+#[test]
+fn jacobi_is_controlled_too() {
+    let dir = tempfile::tempdir().unwrap();
+    let reference = monolithic(1.0);
+    let (h, rows, summary, _) = run(
+        &dir.path().join("j"),
+        "1",
+        &["--step", "auto", "--tolerance", "1e-3", "--order", "jacobi"],
+    );
+    assert!(summary["autostep"]["error_peak"].as_f64().unwrap() <= 1e-3);
+    assert!(error_against(&h, &rows, &reference) < 2e-3);
+}
+
+#[test]
+fn an_fmu_without_fmu_state_is_refused_by_name() {
+    // CStepper declares canHandleVariableCommunicationStepSize but not canGetAndSetFMUstate.
+    let dir = tempfile::tempdir().unwrap();
+    build_cstepper(dir.path(), Variant::Good);
+    let ssd = dir.path().join("chain.ssd");
+    std::fs::write(&ssd, chain_ssd("CStepper.fmu", 1.0, 3.0)).unwrap();
+    let out = dir.path().join("out");
+    let (ok, _, err) = railcosim(&[
+        "run",
+        p(&ssd),
+        "--stop",
+        "1",
+        "--step",
+        "auto",
+        "--out",
+        p(&out),
+    ]);
+    assert!(!ok);
+    assert!(
+        err.contains("FMU \"A\" (CStepper.fmu) does not declare canGetAndSetFMUstate"),
+        "{err}"
+    );
+    // The error control's options belong to --step auto.
+    let (ok, _, err) = railcosim(&[
+        "run",
+        p(&ssd),
+        "--stop",
+        "1",
+        "--step",
+        "0.1",
+        "--tolerance",
+        "1e-3",
+        "--out",
+        p(&out),
+    ]);
+    assert!(
+        !ok && err.contains("--tolerance applies to --step auto only"),
+        "{err}"
+    );
+    let (ok, _, err) = railcosim(&[
+        "run",
+        p(&ssd),
+        "--stop",
+        "1",
+        "--step",
+        "fast",
+        "--out",
+        p(&out),
+    ]);
+    assert!(
+        !ok && err.contains("neither a number of seconds nor auto"),
+        "{err}"
+    );
+}
