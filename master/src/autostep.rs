@@ -51,8 +51,10 @@ pub const MAX_FACTOR: f64 = 2.0;
 /// Order of the held inputs' deviation in h, minus one (zero-order hold: err ~ h).
 pub const HOLD_ORDER: i32 = 0;
 
-/// The default tolerance of `--step auto` (chosen on the reference system, docs/master.md).
-pub const DEFAULT_TOLERANCE: f64 = 1e-3;
+/// The default tolerance of `--step auto`: on the reference system (strategy d) the cheapest
+/// of those measured (1e-5 .. 3e-4) whose step refines where the boundary forces move (1e-3
+/// keeps every step at 10 ms); none reached issue 16's accuracy target (docs/master.md).
+pub const DEFAULT_TOLERANCE: f64 = 1e-4;
 /// The default smallest communication step, s.
 pub const DEFAULT_MIN_STEP: f64 = 1e-6;
 

@@ -61,7 +61,7 @@ fn parse_step(s: &str) -> Result<StepArg, String> {
 #[derive(clap::Args)]
 struct AutoArgs {
     /// With --step auto: the largest accepted coupling-error estimate (the largest change of a
-    /// coupling input over a step, in units of its nominal; docs/master.md).
+    /// coupling input over a step, in units of its nominal; docs/master.md; default 1e-4).
     #[arg(long, allow_negative_numbers = true)]
     tolerance: Option<f64>,
     /// With --step auto: the smallest communication step, s (default 1e-6).
