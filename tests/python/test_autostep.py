@@ -1,0 +1,95 @@
+"""`--step auto` on the reference co-simulation (issue 16): the strategy-d system with the
+default tolerance against fixed communication steps of 0.1 ms and 0.025 ms over a window of the
+scenario (WINDOW_S below; the reason for it there), measured as validation.md's "Coupling" items
+measure it and as tools/study-coupling.py does (solver.max_step 0.025 ms in both FMUs, so that
+the integrators take the same sub-steps in every run and the differences are coupling errors
+only): the speed of wagon 120 (the group's front), the boundary forces as a share of their peak,
+the peak YQ2m of wagons 120 and 117. Asserted: the error control's mechanics (every accepted
+estimate within the tolerance, the step history consistent with the summary, rows on the output
+grid), and the issue's accuracy target, auto's difference from 0.025 ms no larger than 0.1 ms's
+in each item, which this version does not reach (xfail, strict: docs/master.md has the figures).
+Not asserted: time (tools/bench-autostep measures it).
+"""
+import json
+import pathlib
+
+import numpy as np
+import pytest
+
+from test_master import read_master_csv, run_master
+
+# 35 s is the CI window of the validation plan, but at solver.max_step 0.025 ms every run costs
+# 3-5 times real time on the 2-core build machine (over 35 s: some 8 min for the three);
+# WINDOW_S keeps them within about 4 min and still takes wagon 120's leading wheelset into the
+# entry transition of curve 1 (it enters at 10.6 s).
+WINDOW_S = 12
+LIMIT = 2.5e-5
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+SPEED = "front.v"
+FORCES = ("boundary.front.force", "boundary.rear.force")
+PEAKS = ("wagon[120].axle[1].right.YQ2m", "wagon[117].axle[1].right.YQ2m")
+
+
+@pytest.fixture(scope="module")
+def runs(fmu_dir, railcosim, tmp_path_factory):
+    for f in ("TrainLTD.fmu", "WagonGroup.fmu"):
+        assert (fmu_dir / f).is_file(), f"{fmu_dir / f} not packed (tools/test packs it first)"
+    ssd = tmp_path_factory.mktemp("system") / "strategy_d.ssd"
+    system = (ROOT / "master" / "systems" / "strategy_d.ssd").read_text()
+    ssd.write_text(system.replace("../../target/fmu/", str(fmu_dir) + "/"))
+    signals = ",".join("wagons." + n for n in (SPEED, *FORCES, *PEAKS))
+    out = {}
+    for name, step in (("fine", "0.000025"), ("fixed", "0.0001"), ("auto", "auto")):
+        d = tmp_path_factory.mktemp(name)
+        run_master(railcosim, "run", ssd, "--stop", WINDOW_S, "--step", step, "--output-interval", 0.01,
+                   "--outputs", signals, "--start", f"train.solver.max_step={LIMIT}",
+                   "--start", f"wagons.solver.max_step={LIMIT}", "--out", d)
+        header, data = read_master_csv(d / "results.csv")
+        out[name] = (d, {n.removeprefix("wagons."): data[:, i] for i, n in enumerate(header)},
+                     json.loads((d / "summary.json").read_text()))
+    return out
+
+
+def differences(r, ref):
+    n = min(len(r["time"]), len(ref["time"]))
+    assert n == len(ref["time"]), "the same 10 ms rows"
+    dv = np.max(np.abs(r[SPEED] - ref[SPEED]))
+    peak = max(np.max(np.abs(ref[f])) for f in FORCES)
+    df = max(np.max(np.abs(r[f] - ref[f])) for f in FORCES) / peak
+    dyq = max(abs(np.max(r[c]) - np.max(ref[c])) for c in PEAKS)
+    return dv, df, dyq
+
+
+@pytest.mark.xfail(strict=True, reason="issue 16's target not reached: the estimate lets steps of "
+                   "several ms through where the coupling error builds up (docs/master.md)")
+def test_auto_is_no_further_from_0_025_ms_than_0_1_ms_is(runs):
+    ref = runs["fine"][1]
+    auto = differences(runs["auto"][1], ref)
+    fixed = differences(runs["fixed"][1], ref)
+    for what, a, f in zip(("speed (m/s)", "boundary forces (of peak)", "peak YQ2m"), auto, fixed):
+        assert a <= f, f"{what}: auto {a:.3e} against 0.1 ms {f:.3e}"
+
+
+def test_auto_keeps_every_accepted_estimate_within_the_tolerance(runs):
+    d, series, s = runs["auto"]
+    a = s["autostep"]
+    hist = np.loadtxt(d / "steps.csv", delimiter=",", skiprows=1, ndmin=2)
+    assert len(hist) == a["accepted"] == s["steps"]
+    # Above the tolerance only steps forced at the smallest step: the boundary forces jump at a
+    # few isolated instants (9.045 s, 9.33 s, ...) by more than the tolerance whatever the
+    # step (measured: 6-10 such steps over 12-16 s).
+    over = hist[:, 2] > a["tolerance"]
+    assert np.all(hist[over, 1] <= a["min_step"] * (1 + 1e-6)), hist[over]
+    assert over.sum() == a["forced"]
+    assert a["error_peak"] == hist[:, 2].max()
+    # Rolled back and retried somewhere, each rejection counted once in the history.
+    assert a["rejected"] >= 1 and int(hist[:, 3].sum()) == a["rejected"]
+    assert np.isclose(hist[:, 1].min(), a["smallest_step"]) and np.isclose(hist[:, 1].max(), a["largest_step"])
+    # The steps tile the run: they end where the next begins, at the stop time.
+    ends = hist[:, 0]
+    assert np.allclose(np.diff(np.concatenate(([0.0], ends))), hist[:, 1], rtol=0, atol=1e-12)
+    assert abs(ends[-1] - WINDOW_S) < 1e-9
+    # The rows stay on the 10 ms grid.
+    assert np.allclose(series["time"], np.arange(len(series["time"])) * 0.01, rtol=0, atol=1e-9)
+    # The controller varies the step: smaller than its 10 ms bound somewhere.
+    assert a["smallest_step"] < a["largest_step"], a
