@@ -12,6 +12,8 @@
 //!   communication point.
 //! * [`railway`]: the railway summary (peak Y/Q per wagon and curve), such an observer.
 //! * [`strategy`]: `railcosim strategy a|b|c|d`, the four strategies on the reference scenario.
+//! * [`study`]: `railcosim study`, the seed study's comparison (runs, summary), with
+//!   [`report`] (`report.md`, the columns it reads) and [`plot`] (the PNG plots).
 //! * [`input`], [`output`], [`value`], [`info`]: CSV inputs, CSV/JSON outputs, typed values,
 //!   the `info` report.
 
@@ -22,9 +24,12 @@ pub mod fmu;
 pub mod info;
 pub mod input;
 pub mod output;
+pub mod plot;
 pub mod railway;
+pub mod report;
 pub mod ssp;
 pub mod strategy;
+pub mod study;
 pub mod system;
 pub mod value;
 pub use model_description::xmltree;

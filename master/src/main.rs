@@ -12,6 +12,7 @@ use master::fmu::Fmu;
 use master::input::InputTable;
 use master::railway::RailwaySummary;
 use master::strategy::{ForceDirection, Strategy, StrategyOptions};
+use master::study::{Directions, StudyOptions};
 use master::system::{prepare, simulate_columns, RunOptions};
 use master::value::{check_settable, parse_value, split_assignment};
 
@@ -59,6 +60,16 @@ enum ForceDirectionArg {
     Tangential,
     #[value(name = "coupler_line")]
     CouplerLine,
+}
+
+/// `railcosim study --force-direction`.
+#[derive(Clone, Copy, ValueEnum)]
+enum StudyDirectionArg {
+    Tangential,
+    #[value(name = "coupler_line")]
+    CouplerLine,
+    /// a and d once per direction.
+    Both,
 }
 
 #[derive(Subcommand)]
@@ -145,6 +156,44 @@ enum Command {
         #[arg(long, default_value = "target/fmu")]
         fmu_dir: PathBuf,
     },
+    /// The seed study's comparison: the chosen strategies on the reference scenario (a, b, c
+    /// at 1 ms, d at each step), one folder per run, summary.json, report.md and the plots.
+    Study {
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Stop time of every run, s.
+        #[arg(long, allow_negative_numbers = true, default_value_t = 260.0)]
+        stop: f64,
+        /// Comma-separated strategies, run in this order.
+        #[arg(long, value_enum, value_delimiter = ',', default_value = "a,b,c,d")]
+        strategies: Vec<StrategyArg>,
+        /// Comma-separated communication steps of strategy d, s.
+        #[arg(
+            long,
+            value_delimiter = ',',
+            allow_negative_numbers = true,
+            default_value = "1e-3,1e-4,2.5e-5"
+        )]
+        steps: Vec<f64>,
+        /// WagonGroup's boundary.force_direction for a and d (both: each once per direction).
+        #[arg(long, value_enum, default_value = "tangential")]
+        force_direction: StudyDirectionArg,
+        /// Folder with TrainLTD.fmu and WagonGroup.fmu (and strategy_d.ssp, used by d if present).
+        #[arg(long, default_value = "target/fmu")]
+        fmu_dir: PathBuf,
+    },
+}
+
+impl From<StrategyArg> for Strategy {
+    fn from(s: StrategyArg) -> Strategy {
+        match s {
+            StrategyArg::A => Strategy::A,
+            StrategyArg::B => Strategy::B,
+            StrategyArg::C => Strategy::C,
+            StrategyArg::D => Strategy::D,
+        }
+    }
 }
 
 /// Routes the master's and the FMUs' log records to stderr. FMU records come from fmi-sys's C
@@ -349,12 +398,7 @@ fn run(cli: Cli) -> Result<()> {
             order,
             fmu_dir,
         } => {
-            let strategy = match strategy {
-                StrategyArg::A => Strategy::A,
-                StrategyArg::B => Strategy::B,
-                StrategyArg::C => Strategy::C,
-                StrategyArg::D => Strategy::D,
-            };
+            let strategy = strategy.into();
             let order = match order {
                 OrderArg::GaussSeidel => Order::GaussSeidel,
                 OrderArg::Jacobi => Order::Jacobi,
@@ -372,6 +416,7 @@ fn run(cli: Cli) -> Result<()> {
                 fmu_dir: &fmu_dir,
                 debug_logging: cli.debug_logging,
                 progress: !cli.no_progress,
+                progress_clock: None,
             })?;
             log::info!(
                 "strategy {}: {} steps of {} s in {} s wall ({} s CPU, {} x real time); wrote {}",
@@ -382,6 +427,36 @@ fn run(cli: Cli) -> Result<()> {
                 sig(s.cpu_s),
                 s.rt_factor.map(sig).unwrap_or_else(|| "-".into()),
                 out.display()
+            );
+            Ok(())
+        }
+        Command::Study {
+            out,
+            stop,
+            strategies,
+            steps,
+            force_direction,
+            fmu_dir,
+        } => {
+            let strategies: Vec<Strategy> = strategies.into_iter().map(Strategy::from).collect();
+            let runs = master::study::run(&StudyOptions {
+                out_dir: &out,
+                stop,
+                strategies: &strategies,
+                steps: &steps,
+                directions: match force_direction {
+                    StudyDirectionArg::Tangential => Directions::Tangential,
+                    StudyDirectionArg::CouplerLine => Directions::CouplerLine,
+                    StudyDirectionArg::Both => Directions::Both,
+                },
+                fmu_dir: &fmu_dir,
+                debug_logging: cli.debug_logging,
+                progress: !cli.no_progress,
+            })?;
+            log::info!(
+                "study: {} runs; report {}",
+                runs.len(),
+                out.join("report.md").display()
             );
             Ok(())
         }

@@ -25,12 +25,13 @@ use std::time::Instant;
 use anyhow::{anyhow, bail, Context as _, Result};
 use model_description::{Causality, ModelDescription};
 
-use crate::engine::{Columns, ComponentSpec, Engine, Order, Setup};
+use crate::engine::{Columns, ComponentSpec, Engine, Observer, Order, Setup};
 use crate::fmu::Fmu;
 use crate::input::InputTable;
 use crate::output::Summary;
 use crate::railway::RailwaySummary;
 use crate::ssp::{self, SystemDescription};
+use crate::study::{Clock, Clocked};
 use crate::system::{default_output_interval, prepare_system, RunOptions};
 use crate::value::{parse_value, Value};
 
@@ -100,6 +101,9 @@ pub struct StrategyOptions<'a> {
     pub fmu_dir: &'a Path,
     pub debug_logging: bool,
     pub progress: bool,
+    /// Set to the simulated time (s) of WagonGroup's run at every communication point, for a
+    /// progress bar over several runs (`railcosim study`); `None`: nothing.
+    pub progress_clock: Option<Clock>,
 }
 
 /// The columns every strategy writes (after `time`), named as WagonGroup's variables: the
@@ -222,6 +226,15 @@ pub fn run(o: &StrategyOptions<'_>) -> Result<Summary> {
     Ok(summary)
 }
 
+/// The railway summary, reporting its time to the progress clock when there is one.
+fn railway_observer(o: &StrategyOptions<'_>) -> Box<dyn Observer> {
+    let summary = Box::new(RailwaySummary::new());
+    match &o.progress_clock {
+        Some(clock) => Box::new(Clocked::new(summary, clock.clone())),
+        None => summary,
+    }
+}
+
 fn open_fmu(o: &StrategyOptions<'_>, file: &str) -> Result<Fmu> {
     let path = o.fmu_dir.join(file);
     Fmu::open(&path).with_context(|| {
@@ -275,7 +288,7 @@ fn wagons_setup(
         progress: o.progress,
         strategy: o.strategy.as_str().to_string(),
         loading_started,
-        observer: Some(Box::new(RailwaySummary::new())),
+        observer: Some(railway_observer(o)),
         jacobi_threads: false,
     })
 }
@@ -464,6 +477,6 @@ fn run_d(o: &StrategyOptions<'_>) -> Result<Summary> {
     )?;
     // Named as the WagonGroup variables, as in a, b and c.
     setup.prefix_columns = false;
-    setup.observer = Some(Box::new(RailwaySummary::new()));
+    setup.observer = Some(railway_observer(o));
     Engine::initialize(setup)?.run()
 }

@@ -1,0 +1,337 @@
+//! The study's plots: PNG through plotters' bitmap backend, labels in DejaVu Sans embedded by
+//! the `dejavu` crate (no system font or fontconfig needed on a fresh machine).
+//!
+//! * `speed_wagon120.png`: the speed of wagon 120 against its position, every run (the seed's
+//!   Figure 4);
+//! * `yq_wagon120.png`, `yq_wagon118.png`: `YQ2m` of the outer wheel of the wagon's leading
+//!   wheelset, one panel per curve zoomed on it (Figures 5 and 6; the windows from the
+//!   wheelset's curvature column, with a margin); without a curve in the run, both wheels over
+//!   the whole run;
+//! * `boundary_forces.png`: the boundary coupler forces (couplers 120 and 116) against time.
+
+use std::path::Path;
+
+use anyhow::{anyhow, Context as _, Result};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::output::num;
+use crate::report::{curves, SeedStudy, Series, WagonSeries, PLOTTED_WAGONS};
+use crate::study::StudyRun;
+
+/// Run colours, in run order (cycled beyond).
+const COLORS: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+    RGBColor(23, 190, 207),
+    RGBColor(140, 86, 75),
+    RGBColor(0, 0, 0),
+];
+
+/// Pixels: the width of a plot and the height of one panel.
+const WIDTH: u32 = 1200;
+const PANEL_HEIGHT: u32 = 500;
+
+/// The margin around a curve's window in the Y/Q panels, as a fraction of its length.
+const CURVE_MARGIN: f64 = 0.1;
+
+/// One line of a panel.
+struct Line {
+    label: String,
+    color: RGBColor,
+    width: u32,
+    points: Vec<(f64, f64)>,
+}
+
+/// One panel: its caption, axis labels and lines; `y_include`: values the y range must show
+/// (with a labelled horizontal line each).
+struct Panel {
+    caption: String,
+    x_desc: String,
+    y_desc: String,
+    lines: Vec<Line>,
+    y_lines: Vec<(f64, String)>,
+}
+
+/// Draws every plot into `dir`; returns (title, file name) of each, for the report.
+pub fn draw_all(dir: &Path, runs: &[StudyRun]) -> Result<Vec<(String, String)>> {
+    let done: Vec<(&str, &Series)> = runs
+        .iter()
+        .filter_map(|r| {
+            r.outcome
+                .as_ref()
+                .ok()
+                .map(|(_, s)| (r.plan.label.as_str(), s))
+        })
+        .collect();
+    if done.is_empty() {
+        return Ok(vec![]);
+    }
+    register_font()?;
+    let seed = SeedStudy::load()?;
+    let mut written = Vec::new();
+    let mut draw = |title: &str, file: &str, panels: Vec<Panel>| -> Result<()> {
+        let path = dir.join(file);
+        draw_panels(&path, &panels).with_context(|| format!("drawing {}", path.display()))?;
+        written.push((title.to_string(), file.to_string()));
+        Ok(())
+    };
+
+    let color = |i: usize| COLORS[i % COLORS.len()];
+    // Figure 4.
+    let speed = Panel {
+        caption: "Speed of wagon 120 against its position".into(),
+        x_desc: "position of wagon 120 (carbody centre), s (m)".into(),
+        y_desc: "speed of wagon 120, v (m/s)".into(),
+        lines: done
+            .iter()
+            .enumerate()
+            .map(|(i, (label, s))| Line {
+                label: label.to_string(),
+                color: color(i),
+                width: 2,
+                points: s
+                    .front_s
+                    .iter()
+                    .copied()
+                    .zip(s.front_v.iter().copied())
+                    .collect(),
+            })
+            .collect(),
+        y_lines: vec![],
+    };
+    draw(
+        "Speed of wagon 120 against position (the seed's Figure 4)",
+        "speed_wagon120.png",
+        vec![speed],
+    )?;
+
+    // Figures 5 and 6.
+    let limit = (
+        seed.limits.yq_limit,
+        format!("limit {}", num(seed.limits.yq_limit)),
+    );
+    for (k, figure) in PLOTTED_WAGONS.iter().zip(["5", "6"]) {
+        let panels = yq_panels(*k, &done, &limit)?;
+        draw(
+            &format!(
+                "YQ2m of the outer wheel of wagon {k}'s leading wheelset in each curve (the seed's Figure {figure})"
+            ),
+            &format!("yq_wagon{k}.png"),
+            panels,
+        )?;
+    }
+
+    // Boundary forces.
+    let force_panel = |front: bool| Panel {
+        caption: if front {
+            "Boundary force at the front of the group (coupler 120)".into()
+        } else {
+            "Boundary force at the rear of the group (coupler 116)".into()
+        },
+        x_desc: "time, t (s)".into(),
+        y_desc: "coupler force, tension positive (kN)".into(),
+        lines: done
+            .iter()
+            .enumerate()
+            .map(|(i, (label, s))| Line {
+                label: label.to_string(),
+                color: color(i),
+                width: 1,
+                points: s
+                    .time
+                    .iter()
+                    .zip(if front { &s.front_force } else { &s.rear_force })
+                    .map(|(&t, &f)| (t, f / 1e3))
+                    .collect(),
+            })
+            .collect(),
+        y_lines: vec![],
+    };
+    draw(
+        "Boundary coupler forces against time",
+        "boundary_forces.png",
+        vec![force_panel(true), force_panel(false)],
+    )?;
+    Ok(written)
+}
+
+/// The Y/Q panels of wagon `k`: one per curve (the union of the runs' windows, in position),
+/// or one over the whole run with both wheels when no run entered a curve.
+fn yq_panels(k: u32, done: &[(&str, &Series)], limit: &(f64, String)) -> Result<Vec<Panel>> {
+    let color = |i: usize| COLORS[i % COLORS.len()];
+    let wagon = |s: &Series| -> Result<WagonSeries> {
+        s.wagon(k)
+            .cloned()
+            .ok_or_else(|| anyhow!("the study's series lack wagon {k}"))
+    };
+    // Per curve index: the position window and the sign.
+    let mut windows: Vec<(f64, f64, i8)> = Vec::new();
+    for (_, s) in done {
+        let w = wagon(s)?;
+        for (i, c) in curves(&w.curvature).iter().enumerate() {
+            let (lo, hi) = (w.s[c.first], w.s[c.last]);
+            match windows.get_mut(i) {
+                Some(win) => {
+                    win.0 = win.0.min(lo);
+                    win.1 = win.1.max(hi);
+                }
+                None => windows.push((lo, hi, c.sign)),
+            }
+        }
+    }
+    let y_desc = "YQ2m of the outer wheel (-)".to_string();
+    let x_desc = format!("position of wagon {k} (carbody centre), s (m)");
+    if windows.is_empty() {
+        let mut lines = Vec::new();
+        for (i, (label, s)) in done.iter().enumerate() {
+            let w = wagon(s)?;
+            for (side, ys, width) in [("right", &w.right, 2), ("left", &w.left, 1)] {
+                lines.push(Line {
+                    label: format!("{label}, {side} wheel"),
+                    color: color(i),
+                    width,
+                    points: w.s.iter().copied().zip(ys.iter().copied()).collect(),
+                });
+            }
+        }
+        return Ok(vec![Panel {
+            caption: format!(
+                "Wagon {k}, leading wheelset: no curve entered in the run, both wheels"
+            ),
+            x_desc,
+            y_desc: "YQ2m (-)".into(),
+            lines,
+            y_lines: vec![limit.clone()],
+        }]);
+    }
+    let mut panels = Vec::new();
+    for (n, &(lo, hi, sign)) in windows.iter().enumerate() {
+        let margin = CURVE_MARGIN * (hi - lo).max(1.0);
+        let (x0, x1) = (lo - margin, hi + margin);
+        let mut lines = Vec::new();
+        for (i, (label, s)) in done.iter().enumerate() {
+            let w = wagon(s)?;
+            let outer = if sign > 0 { &w.right } else { &w.left };
+            lines.push(Line {
+                label: label.to_string(),
+                color: color(i),
+                width: 2,
+                points: w
+                    .s
+                    .iter()
+                    .zip(outer)
+                    .filter(|(&x, _)| x >= x0 && x <= x1)
+                    .map(|(&x, &y)| (x, y))
+                    .collect(),
+            });
+        }
+        panels.push(Panel {
+            caption: format!(
+                "Wagon {k}, curve {} ({}-hand; outer wheel: {})",
+                n + 1,
+                if sign > 0 { "left" } else { "right" },
+                if sign > 0 { "right" } else { "left" }
+            ),
+            x_desc: x_desc.clone(),
+            y_desc: y_desc.clone(),
+            lines,
+            y_lines: vec![limit.clone()],
+        });
+    }
+    Ok(panels)
+}
+
+/// Registers DejaVu Sans (embedded) as the plots' sans-serif font.
+fn register_font() -> Result<()> {
+    plotters::style::register_font(
+        "sans-serif",
+        plotters::style::FontStyle::Normal,
+        dejavu::sans::regular(),
+    )
+    .map_err(|_| anyhow!("the embedded DejaVu Sans font could not be registered for the plots"))
+}
+
+fn draw_panels(path: &Path, panels: &[Panel]) -> Result<()> {
+    let height = PANEL_HEIGHT * panels.len().max(1) as u32;
+    let root = BitMapBackend::new(path, (WIDTH, height)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let areas = root.split_evenly((panels.len().max(1), 1));
+    for (area, panel) in areas.iter().zip(panels) {
+        draw_panel(area, panel)?;
+    }
+    root.present()?;
+    Ok(())
+}
+
+/// The range of `values` with 5 % padding (1 around a single value).
+fn padded(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let pad = if hi > lo { 0.05 * (hi - lo) } else { 1.0 };
+    (lo - pad, hi + pad)
+}
+
+fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, p: &Panel) -> Result<()> {
+    let (x0, x1) = padded(p.lines.iter().flat_map(|l| l.points.iter().map(|q| q.0)));
+    let (y0, y1) = padded(
+        p.lines
+            .iter()
+            .flat_map(|l| l.points.iter().map(|q| q.1))
+            .chain(p.y_lines.iter().map(|l| l.0)),
+    );
+    let mut chart = ChartBuilder::on(area)
+        .caption(&p.caption, ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc(p.x_desc.as_str())
+        .y_desc(p.y_desc.as_str())
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 17))
+        .draw()?;
+    for l in &p.lines {
+        let color = l.color;
+        chart
+            .draw_series(LineSeries::new(
+                l.points.iter().copied(),
+                color.stroke_width(l.width),
+            ))?
+            .label(l.label.as_str())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
+    }
+    for (y, label) in &p.y_lines {
+        let grey = RGBColor(90, 90, 90);
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(x0, *y), (x1, *y)],
+                8,
+                6,
+                grey.stroke_width(1),
+            ))?
+            .label(label.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey));
+    }
+    chart
+        .configure_series_labels()
+        .label_font(("sans-serif", 15))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()?;
+    Ok(())
+}

@@ -1,0 +1,776 @@
+//! The study's `report.md` ([`markdown`]) and the few columns of each run it and the plots use
+//! ([`Series`], read from the run's `results.csv` row by row).
+//!
+//! The report puts the runs beside the seed study's own figures (Tables 1 and 2, quoted from
+//! `master/data/seed_study.toml`, built in), gives the peak Y/Q per wagon, curve and run against
+//! the limit 0.8 and Nadal's limit, and each run's differences from strategy b (or, without b,
+//! from the d run at the finest step): the speed of wagon 120, the boundary forces, the peaks.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::{anyhow, Context as _, Result};
+
+use crate::output::{num, Summary};
+use crate::strategy::Strategy;
+use crate::study::StudyRun;
+
+/// The seed study's figures (Tables 1 and 2, the limits), with their source.
+pub const SEED_STUDY_TOML: &str = include_str!("../data/seed_study.toml");
+const SEED_STUDY_FILE: &str = "master/data/seed_study.toml";
+
+/// The seed study's figures as printed.
+#[derive(Debug, Clone, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SeedStudy {
+    pub citation: String,
+    /// The simulated trip of Table 2, s.
+    pub simulated_s: f64,
+    pub machine: String,
+    pub note: String,
+    pub table1: Vec<SeedModel>,
+    pub table2: Vec<SeedCost>,
+    pub limits: Limits,
+}
+
+/// A row of the seed's Table 1.
+#[derive(Debug, Clone, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SeedModel {
+    pub strategy: String,
+    pub name: String,
+    pub bodies: i64,
+    pub dofs: i64,
+}
+
+/// A row of the seed's Table 2.
+#[derive(Debug, Clone, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SeedCost {
+    pub strategy: String,
+    /// Communication step, s (d only).
+    pub step: Option<f64>,
+    pub cpu_s: f64,
+    pub wall_s: f64,
+    /// As printed.
+    pub rt_factor: f64,
+}
+
+/// The derailment limits the report states.
+#[derive(Debug, Clone, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Limits {
+    /// The Y/Q limit of the seed.
+    pub yq_limit: f64,
+    /// Maximum flange angle of the wheel profile, degrees (Nadal).
+    pub nadal_flange_angle_deg: f64,
+    /// Wheel-rail friction coefficient (Nadal).
+    pub nadal_mu: f64,
+}
+
+impl SeedStudy {
+    /// The built-in figures; an error names the file and the key.
+    pub fn load() -> Result<SeedStudy> {
+        toml::from_str(SEED_STUDY_TOML).map_err(|e| anyhow!("{SEED_STUDY_FILE}: {e}"))
+    }
+
+    /// Nadal's limit (tan d - mu) / (1 + mu tan d) at the flange angle d.
+    pub fn nadal(&self) -> f64 {
+        let t = self.limits.nadal_flange_angle_deg.to_radians().tan();
+        let mu = self.limits.nadal_mu;
+        (t - mu) / (1.0 + mu * t)
+    }
+
+    /// The Table 2 row of a strategy (for d, at this step within a relative 1e-9).
+    pub fn cost(&self, strategy: &str, step: f64) -> Option<&SeedCost> {
+        self.table2.iter().find(|c| {
+            c.strategy == strategy
+                && match c.step {
+                    Some(h) => crate::input::isclose(h, step),
+                    None => strategy != "d",
+                }
+        })
+    }
+
+    pub fn model(&self, strategy: &str) -> Option<&SeedModel> {
+        self.table1.iter().find(|m| m.strategy == strategy)
+    }
+}
+
+/// The wagons the Y/Q plots show, as the seed's Figures 5 and 6: 120 (leading the group) and
+/// 118 (inside it).
+pub const PLOTTED_WAGONS: [u32; 2] = [120, 118];
+
+/// One wagon's columns: its carbody position and its leading wheelset's curvature and wheels.
+#[derive(Debug, Clone, Default)]
+pub struct WagonSeries {
+    pub number: u32,
+    /// `wagon[k].s`, m.
+    pub s: Vec<f64>,
+    /// `wagon[k].axle[1].curvature`, 1/m (positive: left-hand curve).
+    pub curvature: Vec<f64>,
+    /// `wagon[k].axle[1].left.YQ2m`, `.right.YQ2m`.
+    pub left: Vec<f64>,
+    pub right: Vec<f64>,
+}
+
+/// The columns of a run the report and the plots use, at the run's output rows.
+#[derive(Debug, Clone, Default)]
+pub struct Series {
+    /// s.
+    pub time: Vec<f64>,
+    /// `front.s` (m) and `front.v` (m/s): wagon 120's carbody centre.
+    pub front_s: Vec<f64>,
+    pub front_v: Vec<f64>,
+    /// `boundary.front.force`, `boundary.rear.force` (couplers 120 and 116), N, tension positive.
+    pub front_force: Vec<f64>,
+    pub rear_force: Vec<f64>,
+    /// [`PLOTTED_WAGONS`], in that order.
+    pub wagons: Vec<WagonSeries>,
+}
+
+impl Series {
+    /// Reads the columns from a strategy's `results.csv`, one row at a time.
+    pub fn read(path: &Path) -> Result<Series> {
+        let mut rdr = csv::ReaderBuilder::new()
+            .has_headers(true)
+            .from_path(path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        let header = rdr
+            .headers()
+            .with_context(|| format!("{}: no header", path.display()))?
+            .clone();
+        let col = |name: &str| {
+            header
+                .iter()
+                .position(|h| h == name)
+                .ok_or_else(|| anyhow!("{}: no column {name}", path.display()))
+        };
+        let mut names = vec![
+            "time".to_string(),
+            "front.s".into(),
+            "front.v".into(),
+            "boundary.front.force".into(),
+            "boundary.rear.force".into(),
+        ];
+        for k in PLOTTED_WAGONS {
+            names.push(format!("wagon[{k}].s"));
+            names.push(format!("wagon[{k}].axle[1].curvature"));
+            names.push(format!("wagon[{k}].axle[1].left.YQ2m"));
+            names.push(format!("wagon[{k}].axle[1].right.YQ2m"));
+        }
+        let cols: Vec<usize> = names.iter().map(|n| col(n)).collect::<Result<_>>()?;
+        let mut values: Vec<Vec<f64>> = vec![Vec::new(); cols.len()];
+        for (i, rec) in rdr.records().enumerate() {
+            let rec = rec.with_context(|| format!("{}: row {}", path.display(), i + 2))?;
+            for ((&c, v), name) in cols.iter().zip(values.iter_mut()).zip(&names) {
+                let cell = rec.get(c).unwrap_or("");
+                v.push(cell.parse::<f64>().map_err(|_| {
+                    anyhow!(
+                        "{}: line {}, column {name}: {cell:?} is not a number",
+                        path.display(),
+                        i + 2
+                    )
+                })?);
+            }
+        }
+        let mut it = values.into_iter();
+        let mut next = || it.next().expect("one vector per column");
+        let (time, front_s, front_v, front_force, rear_force) =
+            (next(), next(), next(), next(), next());
+        let wagons = PLOTTED_WAGONS
+            .iter()
+            .map(|&number| WagonSeries {
+                number,
+                s: next(),
+                curvature: next(),
+                left: next(),
+                right: next(),
+            })
+            .collect();
+        Ok(Series {
+            time,
+            front_s,
+            front_v,
+            front_force,
+            rear_force,
+            wagons,
+        })
+    }
+
+    pub fn wagon(&self, number: u32) -> Option<&WagonSeries> {
+        self.wagons.iter().find(|w| w.number == number)
+    }
+}
+
+/// A curve as a wheelset sees it: the rows `first..=last` where its curvature is nonzero with
+/// one sign (the railway summary's windows, at the output rows).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Curve {
+    pub first: usize,
+    pub last: usize,
+    /// +1: left-hand (the right wheel is outer), -1: right-hand.
+    pub sign: i8,
+    /// 1 / the largest |curvature| in the window, m.
+    pub radius: f64,
+}
+
+/// The curves in a curvature series, in the order entered.
+pub fn curves(curvature: &[f64]) -> Vec<Curve> {
+    let mut out: Vec<Curve> = Vec::new();
+    let mut sign_before = 0i8;
+    for (i, &k) in curvature.iter().enumerate() {
+        let sign = if k > 0.0 {
+            1
+        } else if k < 0.0 {
+            -1
+        } else {
+            0
+        };
+        if sign != 0 {
+            if sign != sign_before {
+                out.push(Curve {
+                    first: i,
+                    last: i,
+                    sign,
+                    radius: f64::INFINITY,
+                });
+            }
+            let c = out.last_mut().expect("pushed at entry");
+            c.last = i;
+            c.radius = c.radius.min(1.0 / k.abs());
+        }
+        sign_before = sign;
+    }
+    out
+}
+
+/// `ys` at `t`, linear between the rows of `ts` (ascending); `None` outside them.
+fn at(ts: &[f64], ys: &[f64], t: f64) -> Option<f64> {
+    let (&t0, &t1) = (ts.first()?, ts.last()?);
+    if t < t0 - 1e-9 * t0.abs().max(1.0) || t > t1 + 1e-9 * t1.abs().max(1.0) {
+        return None;
+    }
+    let j = ts.partition_point(|&x| x < t);
+    if j < ts.len() && crate::input::isclose(ts[j], t) {
+        return Some(ys[j]);
+    }
+    if j == 0 {
+        return Some(ys[0]);
+    }
+    if j == ts.len() {
+        return Some(ys[j - 1]);
+    }
+    let w = (t - ts[j - 1]) / (ts[j] - ts[j - 1]);
+    Some(ys[j - 1] + w * (ys[j] - ys[j - 1]))
+}
+
+/// A run against the reference over their common time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Differences {
+    /// Largest |front.v - reference|, m/s.
+    pub speed: f64,
+    /// Largest |boundary force - reference|, N (front: coupler 120, rear: coupler 116).
+    pub front_force: f64,
+    pub rear_force: f64,
+    /// The reference's largest |boundary force| over the same rows, N.
+    pub front_peak: f64,
+    pub rear_peak: f64,
+    /// The rows compared.
+    pub rows: usize,
+}
+
+/// `run` against `reference` at the run's rows inside the reference's time span (the
+/// reference interpolated linearly where the rows differ); `None` without a common row.
+pub fn differences(run: &Series, reference: &Series) -> Option<Differences> {
+    let mut d = Differences {
+        speed: 0.0,
+        front_force: 0.0,
+        rear_force: 0.0,
+        front_peak: 0.0,
+        rear_peak: 0.0,
+        rows: 0,
+    };
+    for (i, &t) in run.time.iter().enumerate() {
+        let r = &reference.time;
+        let (Some(v), Some(ff), Some(fr)) = (
+            at(r, &reference.front_v, t),
+            at(r, &reference.front_force, t),
+            at(r, &reference.rear_force, t),
+        ) else {
+            continue;
+        };
+        d.speed = d.speed.max((run.front_v[i] - v).abs());
+        d.front_force = d.front_force.max((run.front_force[i] - ff).abs());
+        d.rear_force = d.rear_force.max((run.rear_force[i] - fr).abs());
+        d.front_peak = d.front_peak.max(ff.abs());
+        d.rear_peak = d.rear_peak.max(fr.abs());
+        d.rows += 1;
+    }
+    (d.rows > 0).then_some(d)
+}
+
+/// The run the others are compared with: strategy b, else the d run at the finest step.
+pub fn reference(runs: &[StudyRun]) -> Option<usize> {
+    let ok = |r: &&StudyRun| r.outcome.is_ok();
+    let indexed = || runs.iter().enumerate().filter(|(_, r)| ok(r));
+    indexed()
+        .find(|(_, r)| r.plan.strategy == Strategy::B)
+        .or_else(|| {
+            indexed()
+                .filter(|(_, r)| r.plan.strategy == Strategy::D)
+                .min_by(|a, b| a.1.plan.step.total_cmp(&b.1.plan.step))
+        })
+        .map(|(i, _)| i)
+}
+
+/// `x` with `d` decimals.
+fn fix(x: f64, d: usize) -> String {
+    format!("{x:.d$}")
+}
+
+/// The wagon number in a `peak_yq` key (`wagon120` -> 120; any prefix before `wagon`).
+fn wagon_number(key: &str) -> u32 {
+    key.rsplit("wagon")
+        .next()
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(0)
+}
+
+fn curve_number(key: &str) -> u32 {
+    key.strip_prefix("curve")
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(0)
+}
+
+/// The (wagon, curve) keys of every completed run's `peak_yq`: wagons from the front (120
+/// first), curves in the order entered.
+fn peak_keys(done: &[(&StudyRun, &Summary, &Series)]) -> Vec<(String, String)> {
+    let mut keys: BTreeSet<(std::cmp::Reverse<u32>, u32, String, String)> = BTreeSet::new();
+    for (_, s, _) in done {
+        for (w, curves) in s.peak_yq.iter().flatten() {
+            for c in curves.keys() {
+                keys.insert((
+                    std::cmp::Reverse(wagon_number(w)),
+                    curve_number(c),
+                    w.clone(),
+                    c.clone(),
+                ));
+            }
+        }
+    }
+    keys.into_iter().map(|(_, _, w, c)| (w, c)).collect()
+}
+
+fn peak(s: &Summary, wagon: &str, curve: &str) -> Option<f64> {
+    s.peak_yq.as_ref()?.get(wagon)?.get(curve).copied()
+}
+
+/// `report.md` of a study: `stop` the runs' stop time (s), `plots` the (title, file name) of
+/// each plot written beside it.
+pub fn markdown(runs: &[StudyRun], stop: f64, plots: &[(String, String)]) -> Result<String> {
+    let seed = SeedStudy::load()?;
+    let done: Vec<(&StudyRun, &Summary, &Series)> = runs
+        .iter()
+        .filter_map(|r| r.outcome.as_ref().ok().map(|(s, series)| (r, s, series)))
+        .collect();
+    let mut m = String::new();
+    let w = &mut m;
+    writeln!(
+        w,
+        "# The seed study's comparison: strategies a-d on the reference scenario\n"
+    )?;
+    writeln!(
+        w,
+        "Written by `railcosim study` from the runs in this folder ({} s of the reference \
+         scenario each; one folder per run with its `results.csv`, all summaries in \
+         `summary.json`). The seed study: {} (its Tables 1 and 2 are quoted below as printed).\n",
+        num(stop),
+        seed.citation
+    )?;
+
+    // The runs.
+    writeln!(w, "## Runs\n")?;
+    writeln!(
+        w,
+        "| run | strategy | force direction | step s | simulated s | folder |\n| --- | --- | --- | --- | --- | --- |"
+    )?;
+    for r in runs {
+        let simulated = match &r.outcome {
+            Ok((s, _)) => num(s.simulated_s),
+            Err(_) => "failed".into(),
+        };
+        writeln!(
+            w,
+            "| {} | {} | {} | {} | {} | `{}/` |",
+            r.plan.label,
+            r.plan.strategy.as_str(),
+            match r.plan.strategy {
+                Strategy::B | Strategy::C => "point-to-point couplers".to_string(),
+                _ => r.plan.force_direction.as_str().to_string(),
+            },
+            num(r.plan.step),
+            simulated,
+            r.plan.label
+        )?;
+    }
+    writeln!(w)?;
+    for (r, s, _) in &done {
+        if s.simulated_s < stop * (1.0 - 1e-9) {
+            writeln!(
+                w,
+                "Run {} ended early, at {} s (an FMU ended the simulation; see its log).\n",
+                r.plan.label,
+                num(s.simulated_s)
+            )?;
+        }
+    }
+    let failed: Vec<&StudyRun> = runs.iter().filter(|r| r.outcome.is_err()).collect();
+    if !failed.is_empty() {
+        writeln!(w, "Runs that failed (not in the tables below):\n")?;
+        for r in failed {
+            let e = r.outcome.as_ref().err().map(String::as_str).unwrap_or("");
+            writeln!(w, "- {}: {}", r.plan.label, e.replace('\n', " "))?;
+        }
+        writeln!(w)?;
+    }
+
+    // Table 1.
+    writeln!(w, "## Table 1: bodies and DOF in the multibody model\n")?;
+    writeln!(
+        w,
+        "`bodies` and `dofs` as the runs' WagonGroup reported them, beside the seed's.\n"
+    )?;
+    writeln!(
+        w,
+        "| run | strategy | bodies | DOF | seed: bodies | seed: DOF |\n| --- | --- | --- | --- | --- | --- |"
+    )?;
+    for (r, s, _) in &done {
+        let sm = seed.model(r.plan.strategy.as_str());
+        let opt = |x: Option<i64>| x.map(|v| v.to_string()).unwrap_or_else(|| "-".into());
+        writeln!(
+            w,
+            "| {} | {} | {} | {} | {} | {} |",
+            r.plan.label,
+            sm.map(|m| format!("{} ({})", r.plan.strategy.as_str(), m.name))
+                .unwrap_or_else(|| r.plan.strategy.as_str().to_string()),
+            opt(s.bodies),
+            opt(s.dofs),
+            opt(sm.map(|m| m.bodies)),
+            opt(sm.map(|m| m.dofs)),
+        )?;
+    }
+    writeln!(w)?;
+
+    // Table 2.
+    writeln!(w, "## Table 2: cost\n")?;
+    let threads = std::thread::available_parallelism()
+        .map(|n| n.get().to_string())
+        .unwrap_or_else(|_| "?".into());
+    writeln!(
+        w,
+        "CPU and wall-clock time from the first `fmi2DoStep` to the last (loading and \
+         initialization apart, in `init s`), real-time factor = wall s / simulated s (the \
+         seed's definition); a is the sum of its two runs (TrainLTD, then WagonGroup). This \
+         machine: {threads} hardware threads, each run on one thread (Gauss-Seidel). The \
+         seed's figures are for its {} s trip on a {}; where its printed real-time factor \
+         differs from its wall-clock time over {} s, both are given (printed / computed). {}\n",
+        num(seed.simulated_s),
+        seed.machine,
+        num(seed.simulated_s),
+        seed.note
+    )?;
+    writeln!(
+        w,
+        "| run | simulated s | init s | CPU s | wall s | RT factor | seed: CPU s | seed: wall s | seed: RT factor |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+    )?;
+    for (r, s, _) in &done {
+        let sc = seed.cost(r.plan.strategy.as_str(), r.plan.step);
+        let (cpu, wall, rt) = match sc {
+            Some(c) => {
+                let computed = c.wall_s / seed.simulated_s;
+                let rt = if (computed - c.rt_factor).abs() >= 0.005 {
+                    format!("{} / {}", fix(c.rt_factor, 2), fix(computed, 2))
+                } else {
+                    fix(c.rt_factor, 2)
+                };
+                (fix(c.cpu_s, 2), fix(c.wall_s, 2), rt)
+            }
+            None => ("-".into(), "-".into(), "-".into()),
+        };
+        writeln!(
+            w,
+            "| {} | {} | {} | {} | {} | {} | {cpu} | {wall} | {rt} |",
+            r.plan.label,
+            num(s.simulated_s),
+            fix(s.init_s, 1),
+            fix(s.cpu_s, 1),
+            fix(s.wall_s, 1),
+            s.rt_factor.map(|x| fix(x, 3)).unwrap_or_else(|| "-".into()),
+        )?;
+    }
+    writeln!(w)?;
+
+    // Peak Y/Q.
+    let keys = peak_keys(&done);
+    let radius: BTreeMap<u32, f64> = done
+        .iter()
+        .find_map(|(_, _, series)| {
+            let wagon = series.wagon(PLOTTED_WAGONS[0])?;
+            let cs = curves(&wagon.curvature);
+            (!cs.is_empty()).then(|| {
+                cs.iter()
+                    .enumerate()
+                    .map(|(i, c)| (i as u32 + 1, c.radius))
+                    .collect()
+            })
+        })
+        .unwrap_or_default();
+    let nadal = seed.nadal();
+    writeln!(w, "## Peak Y/Q\n")?;
+    writeln!(
+        w,
+        "The largest `YQ2m` (20 Hz low-pass, 2 m window) of the outer wheel of each wagon's \
+         leading wheelset while that wheelset is in the curve, transitions included (the \
+         summaries' `peak_yq`); curves in the order entered, their radius from the \
+         wheelset's curvature output. Limit {} (the seed's criterion); Nadal's flange-climb \
+         limit for a {} deg flange at mu = {}: {}.\n",
+        num(seed.limits.yq_limit),
+        num(seed.limits.nadal_flange_angle_deg),
+        num(seed.limits.nadal_mu),
+        fix(nadal, 2)
+    )?;
+    if keys.is_empty() {
+        writeln!(w, "No wagon entered a curve within {} s.\n", num(stop))?;
+    } else {
+        peak_table(w, &done, &keys, &radius, |s, wg, c| {
+            peak(s, wg, c).map(|p| fix(p, 3))
+        })?;
+        let mut largest: Option<(f64, &str, &str, &str)> = None;
+        for (r, s, _) in &done {
+            for (wg, c) in &keys {
+                if let Some(p) = peak(s, wg, c) {
+                    if largest.is_none_or(|l| p > l.0) {
+                        largest = Some((p, &r.plan.label, wg, c));
+                    }
+                }
+            }
+        }
+        if let Some((p, run, wg, c)) = largest {
+            let verdict = if p < seed.limits.yq_limit {
+                format!(
+                    "every peak is below the limit {}",
+                    num(seed.limits.yq_limit)
+                )
+            } else {
+                format!("the limit {} is exceeded", num(seed.limits.yq_limit))
+            };
+            writeln!(
+                w,
+                "Largest peak: {} (run {run}, {wg}, {c}): {verdict}; {} % of the limit, {} % of Nadal's {}.\n",
+                fix(p, 3),
+                fix(100.0 * p / seed.limits.yq_limit, 0),
+                fix(100.0 * p / nadal, 0),
+                fix(nadal, 2)
+            )?;
+        }
+    }
+
+    // Differences from the reference.
+    writeln!(w, "## Differences from the reference run\n")?;
+    match reference(runs) {
+        None => writeln!(
+            w,
+            "No reference: neither strategy b nor strategy d completed.\n"
+        )?,
+        Some(ri) => {
+            let (ref_run, ref_summary, ref_series) = {
+                let r = &runs[ri];
+                let (s, series) = r.outcome.as_ref().map_err(|e| anyhow!("{e}"))?;
+                (r, s, series)
+            };
+            if ref_run.plan.strategy == Strategy::B {
+                writeln!(w, "Against strategy b (run {}).\n", ref_run.plan.label)?;
+            } else {
+                writeln!(
+                    w,
+                    "Strategy b was not run (or failed): against the d run at the finest step, \
+                     {}.\n",
+                    ref_run.plan.label
+                )?;
+            }
+            writeln!(
+                w,
+                "The largest differences over the common time at the output rows: the speed \
+                 of wagon 120 (`front.v`), the boundary forces (couplers 120 and 116, also in \
+                 % of the reference's largest magnitude), and the largest |difference| of the \
+                 peak Y/Q over every wagon and curve.\n"
+            )?;
+            writeln!(
+                w,
+                "| run | speed of wagon 120, m/s | front force, kN | % of peak | rear force, kN | % of peak | peak Y/Q |\n| --- | --- | --- | --- | --- | --- | --- |"
+            )?;
+            for (i, r) in runs.iter().enumerate() {
+                if i == ri {
+                    continue;
+                }
+                let Ok((s, series)) = &r.outcome else {
+                    continue;
+                };
+                let peak_diff = keys
+                    .iter()
+                    .filter_map(|(wg, c)| Some((peak(s, wg, c)? - peak(ref_summary, wg, c)?).abs()))
+                    .fold(None, |a: Option<f64>, d| Some(a.map_or(d, |a| a.max(d))));
+                let pd = peak_diff.map(|d| fix(d, 3)).unwrap_or_else(|| "-".into());
+                match differences(series, ref_series) {
+                    Some(d) => {
+                        let pct = |x: f64, p: f64| {
+                            if p > 0.0 {
+                                fix(100.0 * x / p, 2)
+                            } else {
+                                "-".into()
+                            }
+                        };
+                        writeln!(
+                            w,
+                            "| {} | {} | {} | {} | {} | {} | {pd} |",
+                            r.plan.label,
+                            fix(d.speed, 4),
+                            fix(d.front_force / 1e3, 1),
+                            pct(d.front_force, d.front_peak),
+                            fix(d.rear_force / 1e3, 1),
+                            pct(d.rear_force, d.rear_peak),
+                        )?;
+                    }
+                    None => writeln!(w, "| {} | no common time | | | | | {pd} |", r.plan.label)?,
+                }
+            }
+            writeln!(w)?;
+            if !keys.is_empty() {
+                writeln!(
+                    w,
+                    "Peak Y/Q minus the reference's ({}):\n",
+                    ref_run.plan.label
+                )?;
+                peak_table(w, &done, &keys, &radius, |s, wg, c| {
+                    Some(format!(
+                        "{:+.3}",
+                        peak(s, wg, c)? - peak(ref_summary, wg, c)?
+                    ))
+                })?;
+            }
+        }
+    }
+
+    if !plots.is_empty() {
+        writeln!(w, "## Plots\n")?;
+        for (title, file) in plots {
+            writeln!(w, "{title}:\n\n![{title}]({file})\n")?;
+        }
+    }
+    Ok(m)
+}
+
+/// A table with a row per (wagon, curve) and a column per completed run.
+fn peak_table(
+    w: &mut String,
+    done: &[(&StudyRun, &Summary, &Series)],
+    keys: &[(String, String)],
+    radius: &BTreeMap<u32, f64>,
+    cell: impl Fn(&Summary, &str, &str) -> Option<String>,
+) -> Result<()> {
+    write!(w, "| wagon | curve |")?;
+    for (r, _, _) in done {
+        write!(w, " {} |", r.plan.label)?;
+    }
+    write!(w, "\n| --- | --- |")?;
+    for _ in done {
+        write!(w, " --- |")?;
+    }
+    writeln!(w)?;
+    for (wg, c) in keys {
+        let n = curve_number(c);
+        let r = radius
+            .get(&n)
+            .map(|r| format!(" (R {} m)", fix(*r, 0)))
+            .unwrap_or_default();
+        write!(w, "| {} | {c}{r} |", wagon_number(wg))?;
+        for (_, s, _) in done {
+            write!(w, " {} |", cell(s, wg, c).unwrap_or_else(|| "-".into()))?;
+        }
+        writeln!(w)?;
+    }
+    writeln!(w)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_seed_figures_load_and_give_nadal_and_both_rt_factors() {
+        let seed = SeedStudy::load().unwrap();
+        // Nadal at 70 deg and mu 0.3: (2.7475 - 0.3) / (1 + 0.8243) = 1.3416.
+        assert!((seed.nadal() - 1.3416).abs() < 1e-4, "{}", seed.nadal());
+        let a = seed.cost("a", 0.001).unwrap();
+        assert_eq!(a.rt_factor, 0.45);
+        // The printed 0.45 against the wall clock over 260 s, 0.47: the report quotes both.
+        assert!((a.wall_s / seed.simulated_s - 0.4716).abs() < 1e-4);
+        assert_eq!(seed.cost("d", 1e-4).unwrap().wall_s, 13364.3);
+        assert!(seed.cost("d", 5e-4).is_none());
+        assert_eq!(seed.model("b").unwrap().dofs, 487);
+    }
+
+    #[test]
+    fn curves_are_signed_runs_of_nonzero_curvature() {
+        let k = [
+            0.0, 0.001, 0.005, 0.005, 0.0, 0.0, -0.002, -0.00333, 0.001, 0.0,
+        ];
+        let c = curves(&k);
+        assert_eq!(c.len(), 3);
+        assert_eq!((c[0].first, c[0].last, c[0].sign), (1, 3, 1));
+        assert!((c[0].radius - 200.0).abs() < 1e-9);
+        assert_eq!((c[1].first, c[1].last, c[1].sign), (6, 7, -1));
+        assert!((c[1].radius - 300.3).abs() < 0.1);
+        assert_eq!((c[2].first, c[2].last), (8, 8));
+        assert!(curves(&[0.0; 4]).is_empty());
+    }
+
+    fn series(time: Vec<f64>, v: impl Fn(f64) -> f64, f: impl Fn(f64) -> f64) -> Series {
+        Series {
+            front_s: time.clone(),
+            front_v: time.iter().map(|&t| v(t)).collect(),
+            front_force: time.iter().map(|&t| f(t)).collect(),
+            rear_force: time.iter().map(|&t| -f(t)).collect(),
+            time,
+            wagons: vec![],
+        }
+    }
+
+    #[test]
+    fn differences_compare_at_the_runs_times_and_interpolate_the_reference() {
+        // Reference at 0.01 s, run at 0.005 s over a longer span; linear signals, so the
+        // interpolated reference is exact and the differences are known.
+        let rt: Vec<f64> = (0..=100).map(|i| i as f64 * 0.01).collect();
+        let tt: Vec<f64> = (0..=300).map(|i| i as f64 * 0.005).collect();
+        let reference = series(rt, |t| 18.5 + 0.1 * t, |t| 1e5 * (1.0 + t));
+        let run = series(
+            tt,
+            |t| 18.5 + 0.1 * t + 0.002 * t,
+            |t| 1e5 * (1.0 + t) + 500.0,
+        );
+        let d = differences(&run, &reference).unwrap();
+        assert_eq!(
+            d.rows, 201,
+            "the run's rows up to the reference's end at 1 s"
+        );
+        assert!((d.speed - 0.002).abs() < 1e-12, "{}", d.speed);
+        assert!((d.front_force - 500.0).abs() < 1e-6);
+        assert!((d.rear_force - 500.0).abs() < 1e-6);
+        assert!((d.front_peak - 2e5).abs() < 1e-6);
+        let later = series(vec![2.0, 3.0], |_| 0.0, |_| 0.0);
+        assert_eq!(differences(&later, &reference), None);
+    }
+}
