@@ -258,7 +258,7 @@ pub fn run(o: &StudyOptions<'_>) -> Result<Vec<StudyRun>> {
             Ok((s, series))
         })
         .map_err(|e| format!("{e:#}"));
-        match &outcome {
+        bar.suspend(|| match &outcome {
             Ok((s, _)) => log::info!(
                 "study: run {} ({}/{}): {} s simulated in {} s wall ({} s CPU); {}",
                 r.label,
@@ -270,7 +270,7 @@ pub fn run(o: &StudyOptions<'_>) -> Result<Vec<StudyRun>> {
                 dir.display()
             ),
             Err(e) => log::error!("study: run {} failed: {e}", r.label),
-        }
+        });
         done.push(StudyRun {
             plan: r,
             dir,
@@ -290,12 +290,19 @@ pub fn run(o: &StudyOptions<'_>) -> Result<Vec<StudyRun>> {
     std::fs::write(&path, text + "\n")
         .with_context(|| format!("cannot write {}", path.display()))?;
 
-    let plots = crate::plot::draw_all(o.out_dir, &done)?;
+    // A plot that cannot be drawn leaves the report to be written (without the plots).
+    let (plots, plot_error) = match crate::plot::draw_all(o.out_dir, &done) {
+        Ok(p) => (p, None),
+        Err(e) => {
+            log::error!("study: the plots: {e:#}");
+            (vec![], Some(format!("the plots: {e:#}")))
+        }
+    };
     let report = crate::report::markdown(&done, o.stop, &plots)?;
     let path = o.out_dir.join("report.md");
     std::fs::write(&path, report).with_context(|| format!("cannot write {}", path.display()))?;
 
-    let failed: Vec<String> = done
+    let mut failed: Vec<String> = done
         .iter()
         .filter_map(|r| {
             r.outcome
@@ -304,11 +311,10 @@ pub fn run(o: &StudyOptions<'_>) -> Result<Vec<StudyRun>> {
                 .map(|e| format!("{}: {e}", r.plan.label))
         })
         .collect();
+    failed.extend(plot_error);
     if !failed.is_empty() {
         bail!(
-            "{} of {} runs failed (the report {} covers the others):\n  {}",
-            failed.len(),
-            done.len(),
+            "the study is incomplete (the report {} covers the rest):\n  {}",
             path.display(),
             failed.join("\n  ")
         );
@@ -357,6 +363,8 @@ struct StudyBar {
 struct BarState {
     /// The run under way: its index and label, for the bar's thread.
     current: Arc<std::sync::Mutex<(usize, String)>>,
+    /// The bar once shown (the bar's thread creates it), for [`StudyBar::suspend`].
+    bar: Arc<std::sync::Mutex<Option<indicatif::ProgressBar>>>,
     stop: std::sync::mpsc::Sender<()>,
     thread: std::thread::JoinHandle<()>,
 }
@@ -373,14 +381,17 @@ impl StudyBar {
         let weights = weights.to_vec();
         let clock = clock.clone();
         let current = Arc::new(std::sync::Mutex::new((0, String::new())));
+        let bar = Arc::new(std::sync::Mutex::new(None));
         let (stop_tx, stop_rx) = std::sync::mpsc::channel::<()>();
         let thread = {
             let current = current.clone();
-            std::thread::spawn(move || bar_thread(&weights, stop, &clock, &current, stop_rx))
+            let bar = bar.clone();
+            std::thread::spawn(move || bar_thread(&weights, stop, &clock, &current, &bar, stop_rx))
         };
         StudyBar {
             state: Some(BarState {
                 current,
+                bar,
                 stop: stop_tx,
                 thread,
             }),
@@ -397,6 +408,18 @@ impl StudyBar {
         }
     }
 
+    /// Runs `f` (a log line) with the bar hidden, so that the two do not mix.
+    fn suspend(&self, f: impl FnOnce()) {
+        let shown = self
+            .state
+            .as_ref()
+            .and_then(|s| s.bar.lock().ok().and_then(|b| b.clone()));
+        match shown {
+            Some(b) => b.suspend(f),
+            None => f(),
+        }
+    }
+
     fn finish(self) {
         if let Some(s) = self.state {
             drop(s.stop);
@@ -410,6 +433,7 @@ fn bar_thread(
     stop_time: f64,
     clock: &Clock,
     current: &std::sync::Mutex<(usize, String)>,
+    shown: &std::sync::Mutex<Option<indicatif::ProgressBar>>,
     stop: std::sync::mpsc::Receiver<()>,
 ) {
     let total: f64 = weights.iter().sum::<f64>() * BAR_SCALE;
@@ -455,6 +479,9 @@ fn bar_thread(
                 b.set_message(message);
                 b.set_position(pos as u64);
                 b.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+                if let Ok(mut s) = shown.lock() {
+                    *s = Some(b.clone());
+                }
                 bar = Some(b);
             }
             None => {}
