@@ -189,11 +189,15 @@ fn yq_panels(k: u32, done: &[(&str, &Series)], limit: &(f64, String)) -> Result<
         let mut lines = Vec::new();
         for (i, (label, s)) in done.iter().enumerate() {
             let w = wagon(s)?;
-            for (side, ys, width) in [("right", &w.right, 2), ("left", &w.left, 1)] {
+            // The left wheel in a lighter shade of the run's colour.
+            for (side, ys, c) in [
+                ("right", &w.right, color(i)),
+                ("left", &w.left, lighter(color(i))),
+            ] {
                 lines.push(Line {
                     label: format!("{label}, {side} wheel"),
-                    color: color(i),
-                    width,
+                    color: c,
+                    width: 2,
                     points: w.s.iter().copied().zip(ys.iter().copied()).collect(),
                 });
             }
@@ -243,6 +247,12 @@ fn yq_panels(k: u32, done: &[(&str, &Series)], limit: &(f64, String)) -> Result<
         });
     }
     Ok(panels)
+}
+
+/// `c` halfway to white.
+fn lighter(c: RGBColor) -> RGBColor {
+    let half = |v: u8| v + (255 - v) / 2;
+    RGBColor(half(c.0), half(c.1), half(c.2))
 }
 
 /// Registers DejaVu Sans (embedded) as the plots' sans-serif font.

@@ -453,7 +453,7 @@ pub fn markdown(runs: &[StudyRun], stop: f64, plots: &[(String, String)]) -> Res
             w,
             "| {} | {} | {} | {} | {} | {} |",
             r.plan.label,
-            sm.map(|m| format!("{} ({})", r.plan.strategy.as_str(), m.name))
+            sm.map(|m| format!("{}: {}", r.plan.strategy.as_str(), m.name))
                 .unwrap_or_else(|| r.plan.strategy.as_str().to_string()),
             opt(s.bodies),
             opt(s.dofs),
@@ -653,7 +653,12 @@ pub fn markdown(runs: &[StudyRun], stop: f64, plots: &[(String, String)]) -> Res
                     "Peak Y/Q minus the reference's ({}):\n",
                     ref_run.plan.label
                 )?;
-                peak_table(w, &done, &keys, &radius, |s, wg, c| {
+                let others: Vec<_> = done
+                    .iter()
+                    .filter(|(r, _, _)| r.plan.label != ref_run.plan.label)
+                    .copied()
+                    .collect();
+                peak_table(w, &others, &keys, &radius, |s, wg, c| {
                     Some(format!(
                         "{:+.3}",
                         peak(s, wg, c)? - peak(ref_summary, wg, c)?
