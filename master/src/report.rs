@@ -778,4 +778,52 @@ mod tests {
         let later = series(vec![2.0, 3.0], |_| 0.0, |_| 0.0);
         assert_eq!(differences(&later, &reference), None);
     }
+
+    #[test]
+    fn series_reads_its_columns_and_names_a_missing_one() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut names = vec![
+            "time".to_string(),
+            "front.s".into(),
+            "front.v".into(),
+            "rear.s".into(),
+            "boundary.front.force".into(),
+            "boundary.rear.force".into(),
+        ];
+        for k in PLOTTED_WAGONS {
+            for f in [
+                "s",
+                "axle[1].curvature",
+                "axle[1].left.YQ2m",
+                "axle[1].right.YQ2m",
+            ] {
+                names.push(format!("wagon[{k}].{f}"));
+            }
+        }
+        let header: Vec<String> = names.iter().map(|n| format!("\"{n}\"")).collect();
+        let row = |t: f64| {
+            (0..names.len())
+                .map(|i| if i == 0 { t } else { 10.0 * t + i as f64 }.to_string())
+                .collect::<Vec<_>>()
+                .join(",")
+        };
+        let text = format!("{}\n{}\n{}\n", header.join(","), row(0.0), row(0.01));
+        let path = dir.path().join("results.csv");
+        std::fs::write(&path, &text).unwrap();
+        let s = Series::read(&path).unwrap();
+        assert_eq!(s.time, [0.0, 0.01]);
+        assert_eq!(s.front_v, [2.0, 2.1]);
+        assert_eq!(s.front_force, [4.0, 4.1], "rear.s is skipped");
+        let w118 = s.wagon(118).unwrap();
+        assert_eq!(w118.right, [13.0, 13.1]);
+        assert_eq!(s.wagon(120).unwrap().curvature, [7.0, 7.1]);
+
+        let without = text.replacen("\"wagon[118].axle[1].left.YQ2m\"", "\"x\"", 1);
+        std::fs::write(&path, without).unwrap();
+        let e = format!("{:#}", Series::read(&path).unwrap_err());
+        assert!(
+            e.contains("results.csv") && e.contains("wagon[118].axle[1].left.YQ2m"),
+            "{e}"
+        );
+    }
 }
