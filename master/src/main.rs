@@ -407,6 +407,7 @@ fn run(cli: Cli) -> Result<()> {
                 strategy,
                 out_dir: &out,
                 stop,
+                progress_clock: None,
                 step,
                 force_direction: match force_direction {
                     ForceDirectionArg::Tangential => ForceDirection::Tangential,
@@ -416,7 +417,6 @@ fn run(cli: Cli) -> Result<()> {
                 fmu_dir: &fmu_dir,
                 debug_logging: cli.debug_logging,
                 progress: !cli.no_progress,
-                progress_clock: None,
             })?;
             log::info!(
                 "strategy {}: {} steps of {} s in {} s wall ({} s CPU, {} x real time); wrote {}",

@@ -25,7 +25,7 @@ use std::time::Instant;
 use anyhow::{anyhow, bail, Context as _, Result};
 use model_description::{Causality, ModelDescription};
 
-use crate::engine::{Columns, ComponentSpec, Engine, Observer, Order, Setup};
+use crate::engine::{Columns, ComponentSpec, Engine, Order, Setup};
 use crate::fmu::Fmu;
 use crate::input::InputTable;
 use crate::output::Summary;
@@ -227,7 +227,7 @@ pub fn run(o: &StrategyOptions<'_>) -> Result<Summary> {
 }
 
 /// The railway summary, reporting its time to the progress clock when there is one.
-fn railway_observer(o: &StrategyOptions<'_>) -> Box<dyn Observer> {
+fn railway_observer(o: &StrategyOptions<'_>) -> Box<dyn crate::engine::Observer> {
     let summary = Box::new(RailwaySummary::new());
     match &o.progress_clock {
         Some(clock) => Box::new(Clocked::new(summary, clock.clone())),
