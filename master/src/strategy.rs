@@ -32,6 +32,7 @@ use crate::input::InputTable;
 use crate::output::Summary;
 use crate::railway::RailwaySummary;
 use crate::ssp::{self, SystemDescription};
+use crate::study::{Clock, Clocked};
 use crate::system::{default_output_interval, prepare_system, RunOptions};
 use crate::value::{parse_value, Value};
 
@@ -101,6 +102,9 @@ pub struct StrategyOptions<'a> {
     pub fmu_dir: &'a Path,
     pub debug_logging: bool,
     pub progress: bool,
+    /// Set to the simulated time (s) of WagonGroup's run at every communication point, for a
+    /// progress bar over several runs (`railcosim study`); `None`: nothing.
+    pub progress_clock: Option<Clock>,
 }
 
 /// The columns every strategy writes (after `time`), named as WagonGroup's variables: the
@@ -235,6 +239,15 @@ pub fn run_with(o: &StrategyOptions<'_>, auto: Option<&AutoStep>) -> Result<Summ
     Ok(summary)
 }
 
+/// The railway summary, reporting its time to the progress clock when there is one.
+fn railway_observer(o: &StrategyOptions<'_>) -> Box<dyn crate::engine::Observer> {
+    let summary = Box::new(RailwaySummary::new());
+    match &o.progress_clock {
+        Some(clock) => Box::new(Clocked::new(summary, clock.clone())),
+        None => summary,
+    }
+}
+
 fn open_fmu(o: &StrategyOptions<'_>, file: &str) -> Result<Fmu> {
     let path = o.fmu_dir.join(file);
     Fmu::open(&path).with_context(|| {
@@ -288,7 +301,7 @@ fn wagons_setup(
         progress: o.progress,
         strategy: o.strategy.as_str().to_string(),
         loading_started,
-        observer: Some(Box::new(RailwaySummary::new())),
+        observer: Some(railway_observer(o)),
         jacobi_threads: false,
     })
 }
@@ -477,7 +490,7 @@ fn run_d(o: &StrategyOptions<'_>, auto: Option<&AutoStep>) -> Result<Summary> {
     )?;
     // Named as the WagonGroup variables, as in a, b and c.
     setup.prefix_columns = false;
-    setup.observer = Some(Box::new(RailwaySummary::new()));
+    setup.observer = Some(railway_observer(o));
     match auto {
         None => Engine::initialize(setup)?.run(),
         Some(a) => {
