@@ -6,6 +6,8 @@
 //!   elevation, heading and plan position; reused by the wagon crate for its track frames;
 //! * [`draft_gear`]: the hysteretic draft gear with slack, envelopes, locked branch, solid stop;
 //! * [`resistance`], [`traction`]: running/curving/grade resistance; notches, dynamic brake, schedule;
+//! * [`bodies`]: blocks of consecutive vehicles as 1-DOF bodies, their forces on a borrowed
+//!   state (strategies b and c inside WagonGroup);
 //! * [`train`]: the assembled train, its state, forces and the fixed-step integrator;
 //! * [`initial`]: the quasi-static initial state of uniform acceleration;
 //! * [`energy`]: the energy accumulators and report;
@@ -14,6 +16,7 @@
 //! Vehicles are numbered from the tail (1-based in names, 0-based in indices); coupler c joins
 //! vehicle c (rear) and c + 1 (front); forces are tension positive; SI units.
 
+pub mod bodies;
 pub mod draft_gear;
 pub mod energy;
 pub mod fmu;

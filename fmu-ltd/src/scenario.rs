@@ -53,6 +53,31 @@ pub struct Scenario {
     pub control: Control,
     pub initial: Initial,
     pub solver: SolverData,
+    /// The lumped blocks of strategy c (WagonGroup `rest_of_train = big_masses`); only that
+    /// strategy needs the table, and it reports its absence naming the file and the key.
+    pub big_masses: Option<BigMassesData>,
+}
+
+/// `[big_masses]`: the vehicles outside the group lumped into blocks of consecutive vehicles
+/// (strategy c), and which of each block's inner gears act in series with a joint.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BigMassesData {
+    /// From the tail to the head, covering every vehicle outside the group exactly once.
+    pub blocks: Vec<LumpedBlockData>,
+}
+
+/// One lumped block: vehicles `first..=last` (numbers from the tail). With
+/// `big_masses.inner_gears = series`, `series_rear` of its inner gears act in series with the
+/// joint behind it and `series_front` with the joint ahead of it (the rest stay rigid); a side
+/// without a joint between blocks (the train's end, the group's boundary coupler) takes none.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct LumpedBlockData {
+    pub first: usize,
+    pub last: usize,
+    pub series_rear: usize,
+    pub series_front: usize,
 }
 
 #[derive(Debug, Clone, Deserialize, PartialEq)]
@@ -765,6 +790,90 @@ impl Scenario {
             self.solver.resistance_regularisation_speed,
         )?;
         Ok(())
+    }
+
+    /// `[big_masses]`: the blocks tile the vehicles outside the group in order, and the series
+    /// gears fit inside their blocks and face a joint between blocks.
+    fn validate_big_masses(&self, bm: &BigMassesData, file: &str) -> Result<(), ScenarioError> {
+        let err = |key: String, value: String, message: String| ScenarioError {
+            file: file.to_string(),
+            key,
+            value,
+            message,
+        };
+        let n = self.vehicle_count();
+        let g = &self.consist.group;
+        let mut next = 1;
+        for (k, b) in bm.blocks.iter().enumerate() {
+            let key = |f: &str| format!("big_masses.blocks[{k}].{f}");
+            if next == g.rear {
+                next = g.front + 1;
+            }
+            if b.first != next {
+                return Err(err(
+                    key("first"),
+                    format!("{}", b.first),
+                    format!("the blocks must cover every vehicle outside the group {}..{} in order from the tail: expected {next}", g.rear, g.front),
+                ));
+            }
+            if b.last < b.first || b.last > n || (b.first < g.rear && b.last >= g.rear) {
+                return Err(err(
+                    key("last"),
+                    format!("{}", b.last),
+                    format!(
+                        "must be in {}..{}",
+                        b.first,
+                        if b.first < g.rear { g.rear - 1 } else { n }
+                    ),
+                ));
+            }
+            let inner = b.last - b.first;
+            if b.series_rear + b.series_front > inner {
+                return Err(err(
+                    key("series_front"),
+                    format!("{}", b.series_front),
+                    format!("series_rear + series_front exceed the block's {inner} inner gears"),
+                ));
+            }
+            if b.series_rear > 0 && (b.first == 1 || b.first == g.front + 1) {
+                return Err(err(
+                    key("series_rear"),
+                    format!("{}", b.series_rear),
+                    "no joint between blocks behind this block (the train's tail or the group's boundary coupler): must be 0".into(),
+                ));
+            }
+            if b.series_front > 0 && (b.last == n || b.last + 1 == g.rear) {
+                return Err(err(
+                    key("series_front"),
+                    format!("{}", b.series_front),
+                    "no joint between blocks ahead of this block (the train's head or the group's boundary coupler): must be 0".into(),
+                ));
+            }
+            next = b.last + 1;
+        }
+        if next != n + 1 {
+            return Err(err(
+                "big_masses.blocks".into(),
+                format!("{} blocks", bm.blocks.len()),
+                format!("the blocks end before the head: vehicles {next}..{n} are in none"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The `[big_masses]` table checked against the consist and the group, or an error naming
+    /// the file and the key (checked here, where strategy c asks for it: another group or
+    /// consist needs its own split only when it runs strategy c).
+    pub fn big_masses(&self, file: &str) -> Result<&BigMassesData, ScenarioError> {
+        let bm = self.big_masses.as_ref().ok_or_else(|| ScenarioError {
+            file: file.to_string(),
+            key: "big_masses".into(),
+            value: "missing".into(),
+            message: "strategy c (rest_of_train = big_masses) needs the table of lumped blocks"
+                .into(),
+        })?;
+        self.validate_big_masses(bm, file)?;
+        Ok(bm)
     }
 
     /// The vehicle type names from the tail to the head, one per vehicle.

@@ -143,7 +143,7 @@ pub struct Train {
 /// the body moves along the track: with r_f, r_r the bogie centres, t_f, t_r their unit
 /// tangents and e the chord direction, dP/ds = (t_f + t_r)/2 + along (I - e e^T)(t_f - t_r)/|r_f - r_r|.
 #[inline]
-fn chord_pivot(
+pub fn chord_pivot(
     route: &Route,
     s: f64,
     b: f64,
@@ -365,22 +365,29 @@ impl Train {
         st.f_traction[i] + st.f_brake[i] + st.f_running[i] + st.f_curving[i] + st.f_grade[i]
     }
 
-    /// Resistances, traction and brake of vehicle i at the current state under `notch`.
+    /// Resistances of vehicle i (0-based) with its centre at `s` (m) moving at `v` (m/s) under
+    /// `notch`: (curving, grade, running), N, positive forward. `hints` are its route look-up
+    /// hints (rear end, front end, centre). The one place these forces are computed: the
+    /// train's own state and every borrowed-state evaluation ([`crate::bodies`]) call it.
     #[inline]
-    pub(crate) fn vehicle_forces(&mut self, i: usize, notch: f64) {
-        let st = &mut self.state;
-        let (s, v) = (st.s[i], st.v[i]);
+    pub fn vehicle_resistances(
+        &self,
+        i: usize,
+        s: f64,
+        v: f64,
+        notch: f64,
+        h: &mut [u32; 3],
+    ) -> (f64, f64, f64) {
         let dir = opposing(v, self.inv_v_reg);
         let half = 0.5 * self.length[i];
-        let h = &mut st.hints[i];
         let a_rear = self
             .route
             .abs_curvature_integral_hinted(s - half, &mut h[0]);
         let a_front = self
             .route
             .abs_curvature_integral_hinted(s + half, &mut h[1]);
-        st.f_curving[i] = dir * self.curving_per_rad[i] * (a_front - a_rear);
-        st.f_grade[i] = -self.weight[i] * self.route.grade_hinted(s, &mut h[2]);
+        let curving = dir * self.curving_per_rad[i] * (a_front - a_rear);
+        let grade = -self.weight[i] * self.route.grade_hinted(s, &mut h[2]);
         let powered = match &self.resistance_powered[i] {
             Some(p) => {
                 let w = match &self.drive {
@@ -396,35 +403,54 @@ impl Train {
             None => None,
         };
         let r = powered.unwrap_or(self.resistance_idle[i]);
-        st.f_running[i] = dir * r.magnitude(v);
+        (curving, grade, dir * r.magnitude(v))
+    }
+
+    /// Traction and dynamic brake (N, positive forward) of locomotive `k` (index into
+    /// [`Train::locomotives`]) at speed `v` (m/s) under `notch`; shared as
+    /// [`Train::vehicle_resistances`] is.
+    #[inline]
+    pub fn locomotive_effort(&self, k: usize, v: f64, notch: f64) -> (f64, f64) {
+        let curve = &self.traction_curves[self.locomotives[k].curve];
+        match &self.drive {
+            Drive::Prescribed(e) => (e[k], 0.0),
+            Drive::Schedule(_) => {
+                if notch >= 0.0 {
+                    (curve.tractive_effort(notch, v), 0.0)
+                } else {
+                    (
+                        0.0,
+                        opposing(v, self.inv_v_reg) * curve.brake_effort(-notch, v),
+                    )
+                }
+            }
+        }
+    }
+
+    /// Resistances, traction and brake of vehicle i at the current state under `notch`.
+    #[inline]
+    pub(crate) fn vehicle_forces(&mut self, i: usize, notch: f64) {
+        let mut h = self.state.hints[i];
+        let (curving, grade, running) =
+            self.vehicle_resistances(i, self.state.s[i], self.state.v[i], notch, &mut h);
+        let st = &mut self.state;
+        st.hints[i] = h;
+        st.f_curving[i] = curving;
+        st.f_grade[i] = grade;
+        st.f_running[i] = running;
     }
 
     /// Traction and brake of every locomotive under `notch`.
     #[inline]
     pub(crate) fn locomotive_forces(&mut self, notch: f64) {
-        let st = &mut self.state;
-        for (k, loco) in self.locomotives.iter().enumerate() {
-            let i = loco.vehicle;
+        for k in 0..self.locomotives.len() {
+            let i = self.locomotives[k].vehicle;
             if !(!self.external || i < self.group_rear || i > self.group_front) {
                 continue;
             }
-            let v = st.v[i];
-            let curve = &self.traction_curves[loco.curve];
-            match &self.drive {
-                Drive::Prescribed(e) => {
-                    st.f_traction[i] = e[k];
-                    st.f_brake[i] = 0.0;
-                }
-                Drive::Schedule(_) => {
-                    if notch >= 0.0 {
-                        st.f_traction[i] = curve.tractive_effort(notch, v);
-                        st.f_brake[i] = 0.0;
-                    } else {
-                        st.f_traction[i] = 0.0;
-                        st.f_brake[i] = opposing(v, self.inv_v_reg) * curve.brake_effort(-notch, v);
-                    }
-                }
-            }
+            let (traction, brake) = self.locomotive_effort(k, self.state.v[i], notch);
+            self.state.f_traction[i] = traction;
+            self.state.f_brake[i] = brake;
         }
     }
 
