@@ -21,6 +21,7 @@
 
 use std::path::{Path, PathBuf};
 
+use fmu_ltd::bodies::{BodySet, InnerGears};
 use fmu_ltd::scenario::resolve_scenario_path;
 use fmu_ltd::{Scenario, Train};
 use model_description::description::DefaultExperiment;
@@ -99,10 +100,13 @@ const O_WAGON_S: usize = O_CURVATURE + WHEELSETS;
 const O_ROLL: usize = O_WAGON_S + WAGONS;
 const O_FRONT: usize = O_ROLL + WAGONS; // front s, v; rear s, v
 const O_COUPLER: usize = O_FRONT + 4; // couplers 119, 118, 117
-const OUTPUTS: usize = O_COUPLER + WAGONS - 1;
+const O_BOUNDARY: usize = O_COUPLER + WAGONS - 1; // boundary front, rear
+const OUTPUTS: usize = O_BOUNDARY + 2;
 
 /// Which strategy supplies the rest of the train (`rest_of_train`).
 const REST_EXTERNAL: i32 = 1;
+const REST_SINGLE_DOF: i32 = 2;
+const REST_BIG_MASSES: i32 = 3;
 
 /// The `YQ2m` chain of all 32 wheels (wheel index 2 * wheelset + side, side 0 = left).
 #[derive(Debug, Clone, PartialEq)]
@@ -240,6 +244,7 @@ pub struct WagonGroupModel {
     resource_dir: Option<PathBuf>,
     wagon_file: String,
     scenario_file: String,
+    rest_of_train: i32,
     inner_gears: i32,
     force_direction: i32,
     max_step: f64,
@@ -278,6 +283,50 @@ fn resolve_wagon_path(wagon_file: &str, resource_dir: Option<&Path>) -> Result<P
     } else {
         dir.join(p)
     })
+}
+
+/// The rest of the train's initial state (strategies b, c) around the group's solved static
+/// state: the bodies from the train's quasi-static state ([`crate::group::RestOfTrain::initial_state`]),
+/// then each side shifted so that its boundary coupler, point to point from the group's pivot,
+/// sits at the loaded extension of the train's quasi-static force there (a few fixed-point
+/// passes: the extension moves with the shift at slope ~1), its gear on the loading envelope.
+fn place_rest(
+    g: &mut WagonGroup,
+    t0: f64,
+    q: &mut [f64],
+    u: &mut [f64],
+    a: &mut [f64],
+) -> Result<(), GroupError> {
+    let Some(mut rest) = g.rest.take() else {
+        return Ok(());
+    };
+    rest.initial_state(q, u);
+    let tr = &rest.train;
+    let (gr, gf) = (tr.group_rear, tr.group_front);
+    let target = [
+        tr.gear.loaded_extension(tr.state.f_coupler[gf]),
+        tr.gear.loaded_extension(tr.state.f_coupler[gr - 1]),
+    ];
+    let nj = rest.set.joints.len();
+    for (k, x) in target.iter().enumerate() {
+        rest.gears[nj + k] = tr.gear.loaded_state(*x);
+    }
+    g.rest = Some(rest);
+    for _ in 0..6 {
+        g.evaluate(t0, q, u, a)?;
+        let r = g.rest.as_ref().expect("attached");
+        let dx = [
+            target[0] - r.boundary_extension[0],
+            target[1] - r.boundary_extension[1],
+        ];
+        // Front: the neighbour ahead moves forward to extend; rear: backward.
+        r.shift(q, true, dx[0]);
+        r.shift(q, false, -dx[1]);
+        if dx[0].abs().max(dx[1].abs()) < 1e-12 {
+            break;
+        }
+    }
+    Ok(())
 }
 
 fn group_error(e: GroupError) -> ModelError {
@@ -346,6 +395,9 @@ impl Run {
             }
         }
         o[O_COUPLER..O_COUPLER + WAGONS - 1].copy_from_slice(&g.coupler_forces);
+        let (bf, br) = g.boundary_forces();
+        o[O_BOUNDARY] = bf;
+        o[O_BOUNDARY + 1] = br;
     }
 }
 
@@ -379,11 +431,30 @@ impl WagonGroupModel {
         let g = &mut run.group;
         g.inputs = inputs;
         g.force_direction = direction;
-        let st = g
-            .quasi_static(run.s_front, run.v0, &run.solver)
-            .map_err(|e| ModelError::new(format!("initial state: {e}")))?;
-        run.q = st.q;
-        run.u = st.u;
+        // With the rest of the train: the group's static state under the train's own
+        // quasi-static boundary forces (coupler 120 and 116) and neighbour pivots, the rest
+        // taken out of the model for that solve.
+        let rest = g.rest.take();
+        if let Some(r) = &rest {
+            let tr = &r.train;
+            let (gr, gf) = (tr.group_rear, tr.group_front);
+            g.inputs = BoundaryInputs {
+                front_force: tr.state.f_coupler[gf],
+                rear_force: tr.state.f_coupler[gr - 1],
+                front_neighbour: tr.pivot(gf + 1, false),
+                rear_neighbour: tr.pivot(gr - 1, true),
+            };
+        }
+        let st = g.quasi_static(run.s_front, run.v0, &run.solver);
+        g.inputs = inputs;
+        g.rest = rest;
+        let st = st.map_err(|e| ModelError::new(format!("initial state: {e}")))?;
+        run.q[..st.q.len()].copy_from_slice(&st.q);
+        run.u[..st.u.len()].copy_from_slice(&st.u);
+        if g.rest.is_some() {
+            place_rest(g, t0, &mut run.q, &mut run.u, &mut run.a)
+                .map_err(|e| ModelError::new(format!("initial state: {e}")))?;
+        }
         g.locate_kinks(&run.q);
         // The initial outputs: one evaluation at the solved state (commits nothing).
         g.evaluate(t0, &run.q, &run.u, &mut run.a)
@@ -413,8 +484,8 @@ impl WagonGroupModel {
         let o = &run.out;
         let v = match vr {
             VR_FRONT_S..=VR_REAR_V => o[O_FRONT + (vr - VR_FRONT_S) as usize],
-            VR_BOUNDARY_FRONT_FORCE => self.inputs.front_force,
-            VR_BOUNDARY_REAR_FORCE => self.inputs.rear_force,
+            VR_BOUNDARY_FRONT_FORCE => o[O_BOUNDARY],
+            VR_BOUNDARY_REAR_FORCE => o[O_BOUNDARY + 1],
             r if (VR_COUPLER_FORCE + 117..=VR_COUPLER_FORCE + 119).contains(&r) => {
                 // coupler_forces are front to rear: 119, 118, 117.
                 o[O_COUPLER + (VR_COUPLER_FORCE + 119 - r) as usize]
@@ -564,7 +635,7 @@ impl Model for WagonGroupModel {
                 .fixed()
                 .start(REST_EXTERNAL)
                 .description(
-                    "how the rest of the train acts on the group (this version: external)",
+                    "how the rest of the train acts on the group: external = the boundary forces from the inputs; single_dof / big_masses = the other vehicles (blocks) as 1-DOF bodies in the group's integrator, coupled point to point (scenario_file gives the whole train)",
                 ),
         )?;
         t.add(
@@ -614,7 +685,7 @@ impl Model for WagonGroupModel {
                 inp.front_force,
                 "N",
                 NOMINAL_FORCE,
-                "force in coupler 120 (pulls wagon 120 forward), tension positive",
+                "force in coupler 120 (pulls wagon 120 forward), tension positive; ignored with rest_of_train = single_dof or big_masses",
             ),
             (
                 VR_REAR_FORCE,
@@ -622,7 +693,7 @@ impl Model for WagonGroupModel {
                 inp.rear_force,
                 "N",
                 NOMINAL_FORCE,
-                "force in coupler 116 (pulls wagon 117 back), tension positive",
+                "force in coupler 116 (pulls wagon 117 back), tension positive; ignored with rest_of_train = single_dof or big_masses",
             ),
             (
                 VR_FRONT_NEIGHBOUR_S,
@@ -701,14 +772,14 @@ impl Model for WagonGroupModel {
                 "boundary.front.force",
                 "N",
                 NOMINAL_FORCE,
-                "force in coupler 120 acting on the group, tension positive",
+                "force in coupler 120 acting on the group, tension positive: the input (external) or the internal coupler (single_dof, big_masses)",
             ),
             (
                 VR_BOUNDARY_REAR_FORCE,
                 "boundary.rear.force",
                 "N",
                 NOMINAL_FORCE,
-                "force in coupler 116 acting on the group, tension positive",
+                "force in coupler 116 acting on the group, tension positive: the input (external) or the internal coupler (single_dof, big_masses)",
             ),
         ] {
             t.add(
@@ -788,6 +859,7 @@ impl Model for WagonGroupModel {
             resource_dir: ctx.resource_dir.clone(),
             wagon_file: String::new(),
             scenario_file: String::new(),
+            rest_of_train: REST_EXTERNAL,
             inner_gears: 1,
             force_direction: 1,
             max_step: DEFAULT_MAX_STEP,
@@ -818,21 +890,41 @@ impl Model for WagonGroupModel {
                 .map_err(ModelError::new)?;
         let scenario =
             Scenario::load(&scenario_path).map_err(|e| ModelError::new(e.to_string()))?;
-        let (group, solver) = WagonGroup::load(&wagon_path, &scenario_path)
+        let (mut group, solver) = WagonGroup::load(&wagon_path, &scenario_path)
             .map_err(|e| ModelError::new(e.to_string()))?;
         // The initial position and speed of the group's front wagon as the LTD places it.
         let train = Train::new(&scenario, false, self.start_time, None);
         let (s_front, v0) = train.vehicle_output(group.front_wagon - 1);
+        // Strategies b and c: every other vehicle (or block) joins the group's integrator.
+        let skip = (train.group_rear, train.group_front);
+        match self.rest_of_train {
+            REST_SINGLE_DOF => {
+                let set = BodySet::single_vehicles(&train, skip);
+                group.attach_rest(train, set);
+            }
+            REST_BIG_MASSES => {
+                let inner = if self.inner_gears == 2 {
+                    InnerGears::Series
+                } else {
+                    InnerGears::Rigid
+                };
+                let file = scenario_path.display().to_string();
+                let set = BodySet::lumped(&train, &scenario, &file, inner)
+                    .map_err(|e| ModelError::new(e.to_string()))?;
+                group.attach_rest(train, set);
+            }
+            _ => {}
+        }
         log.info(&format!(
             "wagon data {}, scenario {}: {} bodies, {} coordinates; wagon {} at s = {s_front} m, v = {v0} m/s; max_step {} s",
             wagon_path.display(),
             scenario_path.display(),
             group.body_count(),
-            group.dofs,
+            group.coordinates(),
             group.front_wagon,
             self.max_step
         ));
-        let dofs = group.dofs;
+        let dofs = group.coordinates();
         self.run = Some(Run {
             group,
             solver,
@@ -940,11 +1032,11 @@ impl Model for WagonGroupModel {
 
     fn get_integer(&mut self, vr: u32) -> ModelResult<i32> {
         Ok(match vr {
-            VR_REST_OF_TRAIN => REST_EXTERNAL,
+            VR_REST_OF_TRAIN => self.rest_of_train,
             VR_INNER_GEARS => self.inner_gears,
             VR_FORCE_DIRECTION => self.force_direction,
             VR_BODIES => self.group().map_or(0, |g| g.body_count() as i32),
-            VR_DOFS => self.group().map_or(0, |g| g.dofs as i32),
+            VR_DOFS => self.group().map_or(0, |g| g.coordinates() as i32),
             _ => {
                 return Err(ModelError::new(format!(
                     "no Integer variable with value reference {vr}"
@@ -964,15 +1056,7 @@ impl Model for WagonGroupModel {
             }
         };
         match vr {
-            VR_REST_OF_TRAIN => {
-                check("rest_of_train", 3)?;
-                if value != REST_EXTERNAL {
-                    return Err(ModelError::new(format!(
-                        "rest_of_train = {value} ({}): this version of WagonGroup offers only external (1): the boundary forces come from the inputs",
-                        if value == 2 { "single_dof" } else { "big_masses" }
-                    )));
-                }
-            }
+            VR_REST_OF_TRAIN => self.rest_of_train = check("rest_of_train", 3)?,
             VR_INNER_GEARS => self.inner_gears = check("big_masses.inner_gears", 2)?,
             VR_FORCE_DIRECTION => self.force_direction = check("boundary.force_direction", 2)?,
             _ => {

@@ -80,13 +80,16 @@ fn the_variable_table_is_the_frozen_one() {
 }
 
 #[test]
-fn modes_other_than_external_are_refused_naming_the_parameter() {
+fn enumeration_values_outside_their_items_are_refused_naming_the_parameter() {
     let mut m = model();
-    for v in [2, 3] {
+    for v in [0, 4] {
         let e = m.set_integer(VR_REST_OF_TRAIN, v).unwrap_err();
         assert!(e.message.contains("rest_of_train"), "{}", e.message);
     }
-    m.set_integer(VR_REST_OF_TRAIN, 1).unwrap();
+    for v in [1, 2, 3] {
+        m.set_integer(VR_REST_OF_TRAIN, v).unwrap();
+        assert_eq!(m.get_integer(VR_REST_OF_TRAIN).unwrap(), v);
+    }
     let e = m.set_integer(VR_FORCE_DIRECTION, 3).unwrap_err();
     assert!(
         e.message.contains("boundary.force_direction"),
@@ -126,7 +129,7 @@ fn tangent_run_holds_the_static_wheel_loads_and_states_restore_bit_for_bit() {
     m.setup_experiment(0.0, None).unwrap();
     m.enter_initialization(&log).unwrap();
     let g = m.group().unwrap();
-    let (bodies, dofs) = (g.body_count() as i32, g.dofs as i32);
+    let (bodies, dofs) = (g.body_count() as i32, g.coordinates() as i32);
     assert_eq!(m.get_integer(VR_BODIES).unwrap(), bodies);
     assert_eq!(m.get_integer(VR_DOFS).unwrap(), dofs);
     assert_eq!(bodies, 44);

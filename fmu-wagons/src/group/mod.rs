@@ -14,8 +14,10 @@
 
 pub mod initial;
 pub mod layout;
+pub mod rest;
 
 pub use initial::{QuasiStatic, SolverSettings};
+pub use rest::RestOfTrain;
 
 use std::path::Path;
 
@@ -182,10 +184,14 @@ struct WagonResistance {
 
 /// The assembled group and its state.
 pub struct WagonGroup {
-    /// Bodies, in layout order.
+    /// The multibody bodies, in layout order.
     pub bodies: Vec<BodySpec>,
-    /// Length of the coordinate vector.
+    /// Coordinates of the multibody part (the rest of the train's follow them, see
+    /// [`WagonGroup::coordinates`]).
     pub dofs: usize,
+    /// Strategies b and c: the rest of the train in the same integrator (None: the boundary
+    /// forces come from the inputs).
+    pub rest: Option<RestOfTrain>,
     /// Number of the front wagon in the train (120).
     pub front_wagon: usize,
     route: Route,
@@ -460,6 +466,7 @@ impl WagonGroup {
             wheel_forces: vec![WheelsetForces::default(); WHEELSETS],
             coupler_forces: [0.0; WAGONS - 1],
             bodies,
+            rest: None,
         })
     }
 
@@ -589,9 +596,32 @@ impl WagonGroup {
         out
     }
 
-    /// Number of bodies.
+    /// Number of bodies of the assembled model: the multibody bodies and the rest of the
+    /// train's 1-DOF bodies.
     pub fn body_count(&self) -> usize {
-        self.bodies.len()
+        self.bodies.len() + self.rest.as_ref().map_or(0, |r| r.len())
+    }
+
+    /// Length of the coordinate vector (the integrator's state): the multibody coordinates
+    /// and one per body of the rest of the train.
+    pub fn coordinates(&self) -> usize {
+        self.dofs + self.rest.as_ref().map_or(0, |r| r.len())
+    }
+
+    /// Put the rest of the train (strategies b and c) into the model: its bodies' coordinates
+    /// follow the multibody ones.
+    pub fn attach_rest(&mut self, train: fmu_ltd::Train, set: fmu_ltd::bodies::BodySet) {
+        self.rest = Some(RestOfTrain::new(train, set, self.dofs));
+    }
+
+    /// The forces in the boundary couplers acting on the group (front: coupler 120, rear:
+    /// coupler 116), tension positive, N: the inputs in external mode, the internal couplers'
+    /// of the last evaluation with the rest of the train.
+    pub fn boundary_forces(&self) -> (f64, f64) {
+        match &self.rest {
+            Some(r) => (r.boundary_force[0], r.boundary_force[1]),
+            None => (self.inputs.front_force, self.inputs.rear_force),
+        }
     }
 
     /// The route.
@@ -745,6 +775,24 @@ impl WagonGroup {
             self.coords[i] = q6;
             self.force[i] = Vector3::new(0.0, 0.0, -self.bodies[i].inertia.mass * self.gravity);
             self.moment[i] = Vector3::zeros();
+        }
+        if let Some(r) = self.rest.as_mut() {
+            let (o, n) = (r.offset, r.s.len());
+            r.s.copy_from_slice(&q[o..o + n]);
+            r.v.copy_from_slice(&u[o..o + n]);
+            for (b, &s) in r.s.iter().enumerate() {
+                if !self.route.contains(s) {
+                    return Err(GroupError::Fault {
+                        body: format!("vehicle {} (rest of the train)", r.set.blocks[b].first + 1),
+                        t,
+                        message: format!(
+                            "arc length {s} m is outside the route [{}, {}] m",
+                            self.route.start(),
+                            self.route.end()
+                        ),
+                    });
+                }
+            }
         }
         Ok(())
     }
@@ -957,17 +1005,21 @@ impl WagonGroup {
             self.apply_point_force(cp.rear, &pr, &(e * f));
             self.apply_point_force(cp.front, &pf, &(-e * f));
         }
-        let front = Self::body_index(0, CARBODY);
-        let rear = Self::body_index(WAGONS - 1, CARBODY);
-        let pf = self.kin[front].point(&self.front_pivot);
-        let pr = self.kin[rear].point(&self.rear_pivot);
-        let s_front = self.kin[front].frame.s + self.front_pivot.x;
-        let s_rear = self.kin[rear].frame.s + self.rear_pivot.x;
-        let dir_front = self.boundary_direction(0, s_front, &pf, self.inputs.front_neighbour);
-        let dir_rear = self.boundary_direction(1, s_rear, &pr, self.inputs.rear_neighbour);
-        let (ff, fr) = (self.inputs.front_force, self.inputs.rear_force);
-        self.apply_point_force(front, &pf, &(dir_front * ff));
-        self.apply_point_force(rear, &pr, &(dir_rear * fr));
+        if self.rest.is_some() {
+            self.boundary_couplers();
+        } else {
+            let front = Self::body_index(0, CARBODY);
+            let rear = Self::body_index(WAGONS - 1, CARBODY);
+            let pf = self.kin[front].point(&self.front_pivot);
+            let pr = self.kin[rear].point(&self.rear_pivot);
+            let s_front = self.kin[front].frame.s + self.front_pivot.x;
+            let s_rear = self.kin[rear].frame.s + self.rear_pivot.x;
+            let dir_front = self.boundary_direction(0, s_front, &pf, self.inputs.front_neighbour);
+            let dir_rear = self.boundary_direction(1, s_rear, &pr, self.inputs.rear_neighbour);
+            let (ff, fr) = (self.inputs.front_force, self.inputs.rear_force);
+            self.apply_point_force(front, &pf, &(dir_front * ff));
+            self.apply_point_force(rear, &pr, &(dir_rear * fr));
+        }
         for w in 0..WAGONS {
             let b = Self::body_index(w, CARBODY);
             let k = self.kin[b];
@@ -982,6 +1034,63 @@ impl WagonGroup {
             let marker = k.frame.position;
             self.apply_point_force(b, &marker, &(tangent * (dir * magnitude)));
         }
+    }
+
+    /// Strategies b and c: the two boundary couplers point to point between the group's
+    /// carbody pivot and the neighbour's pivot (on its bogie-centre chord), their gears
+    /// evaluated as trial states; the force along the line on the carbody, its generalized
+    /// force F e . dP/ds on the neighbour's 1-DOF body (kept as the rest's end forces).
+    fn boundary_couplers(&mut self) {
+        let Some(mut rest) = self.rest.take() else {
+            return;
+        };
+        let nj = rest.set.joints.len();
+        for which in 0..2 {
+            let (cb, arm) = if which == 0 {
+                (Self::body_index(0, CARBODY), self.front_pivot)
+            } else {
+                (Self::body_index(WAGONS - 1, CARBODY), self.rear_pivot)
+            };
+            let pg = self.kin[cb].point(&arm);
+            let vg = self.kin[cb].point_velocity(&arm);
+            let bc = &mut rest.boundary[which];
+            let i = bc.vehicle;
+            let s_n = rest.s[bc.body] + rest.set.offset[i];
+            let v_n = rest.v[bc.body];
+            let [h0, h1] = &mut bc.hints;
+            let (pn, dpn) = fmu_ltd::train::chord_pivot(
+                &self.route,
+                s_n,
+                rest.train.bogie_offset[i],
+                bc.along,
+                h0,
+                h1,
+            );
+            // The neighbour's pivot at the height of the group's own (loaded) pivot above
+            // its track plane, along the track normal there (as `coupler_line` places it):
+            // the train model's chord lies on the centreline, the group's pivot 0.87 m above
+            // it. The normal's turn with s (cant ramps, 1e-3 rad/m at most) is left out of dP/ds.
+            let fc = &self.kin[cb].frame;
+            let height = (fc.rotation.transpose() * (pg - fc.position)).z;
+            let k = self
+                .route
+                .kinematics_hinted(s_n + bc.along, &mut bc.normal_hint);
+            let normal = Vector3::new(k.rotation[0][2], k.rotation[1][2], k.rotation[2][2]);
+            let (pn, dpn) = (Vector3::from(pn) + normal * height, Vector3::from(dpn));
+            // e: from the neighbour's pivot to the group's; tension pulls them together.
+            let d = pg - pn;
+            let len = d.norm();
+            let e = d / len;
+            let x = len - bc.neutral;
+            let rate = e.dot(&(vg - dpn * v_n));
+            let (f, trial) = self.gear.evaluate(&rest.gears[nj + which], x, rate);
+            rest.boundary_trial[which] = trial;
+            rest.boundary_force[which] = f;
+            rest.boundary_extension[which] = x;
+            rest.ends[which].force = f * e.dot(&dpn);
+            self.apply_point_force(cb, &pg, &(-e * f));
+        }
+        self.rest = Some(rest);
     }
 
     /// Unit direction (global) of a boundary force at the pivot `p` (arc length `s`):
@@ -1090,6 +1199,21 @@ impl WagonGroup {
             }
             self.pack(i, &acc, a);
         }
+        if let Some(r) = self.rest.as_mut() {
+            r.set
+                .evaluate(&r.train, t, &r.s, &r.v, &r.gears, &r.ends, &mut r.forces);
+            for (b, blk) in r.set.blocks.iter().enumerate() {
+                let acc = r.forces.net[b] / blk.m_eff;
+                if !acc.is_finite() {
+                    return Err(GroupError::Fault {
+                        body: format!("vehicle {} (rest of the train)", blk.first + 1),
+                        t,
+                        message: "non-finite acceleration (the state has diverged: reduce solver.max_step)".into(),
+                    });
+                }
+                a[r.offset + b] = acc;
+            }
+        }
         Ok(())
     }
 
@@ -1196,6 +1320,9 @@ impl WagonGroup {
         self.wedge_state.copy_from_slice(&self.wedge_trial);
         self.plate_state.copy_from_slice(&self.plate_trial);
         self.gear_state.copy_from_slice(&self.gear_trial);
+        if let Some(r) = self.rest.as_mut() {
+            r.commit();
+        }
         for k in 0..self.wheelsets.len() {
             let ws = &mut self.wheelsets[k];
             ws.spin = ws.spin_trial;
@@ -1273,6 +1400,8 @@ pub struct HiddenState {
     /// Per wheelset: committed spin (rad/s), trial spin, committed and trial acceleration (m/s^2).
     wheelsets: Vec<[f64; 4]>,
     kink_index: Vec<usize>,
+    /// The rest of the train's gears (joints, then the boundary couplers), if any.
+    rest_gears: Vec<GearState>,
 }
 
 impl HiddenState {
@@ -1297,6 +1426,9 @@ impl HiddenState {
             v.extend(w);
         }
         v.extend(self.kink_index.iter().map(|&k| k as f64));
+        for g in &self.rest_gears {
+            v.extend([g.f_locked, g.x_gear]);
+        }
         v
     }
 
@@ -1307,7 +1439,8 @@ impl HiddenState {
             + 3 * self.plates.len()
             + 2 * self.gears.len()
             + 4 * self.wheelsets.len()
-            + self.kink_index.len();
+            + self.kink_index.len()
+            + 2 * self.rest_gears.len();
         if values.len() != n {
             return None;
         }
@@ -1334,6 +1467,10 @@ impl HiddenState {
         for k in &mut self.kink_index {
             *k = next() as usize;
         }
+        for g in &mut self.rest_gears {
+            g.f_locked = next();
+            g.x_gear = next();
+        }
         Some(())
     }
 }
@@ -1351,6 +1488,7 @@ impl WagonGroup {
                 .map(|w| [w.spin, w.spin_trial, w.accel, w.accel_trial])
                 .collect(),
             kink_index: self.kink_index.clone(),
+            rest_gears: self.rest.as_ref().map_or(Vec::new(), |r| r.gears.clone()),
         }
     }
 
@@ -1363,6 +1501,9 @@ impl WagonGroup {
             [w.spin, w.spin_trial, w.accel, w.accel_trial] = *x;
         }
         self.kink_index.clone_from(&h.kink_index);
+        if let Some(r) = self.rest.as_mut() {
+            r.gears.clone_from(&h.rest_gears);
+        }
         // The trial states are the next evaluation's scratch; start them from the committed.
         self.wedge_trial.clone_from(&h.wedges);
         self.plate_trial.clone_from(&h.plates);
