@@ -5,8 +5,10 @@
 * strategy a through railcosim and through fmpy (`simulate_fmu` with the recorded boundary table
   as `input`, `output_interval` = the step) agree bit for bit: the table has a row at every
   communication point;
-* b (rest_of_train = single_dof, not offered by this WagonGroup) is refused with the FMU's
-  message naming rest_of_train, not a crash;
+* b and c (rest_of_train = single_dof / big_masses: the rest of the train inside WagonGroup)
+  write the same columns and summary schema as a and d, with the model sizes counted by the FMU
+  (283 / 487 and 53 / 257), and over these first 2 s on tangent track b's boundary forces and
+  wagon 120's speed follow a's (TrainLTD's forces driving the group) closely;
 * the packer's target/fmu/strategy_d.ssp runs as the loose master/systems/strategy_d.ssd;
 * over the first 35 s strategy d finds curve 1 for every wagon with its outer-wheel peak.
 """
@@ -125,11 +127,50 @@ def test_strategy_a_equals_fmpy_bit_for_bit(run_a, fmus):
     assert_bitwise_equal(header, data, result[::10])
 
 
-def test_strategy_b_is_refused_naming_rest_of_train(railcosim, fmus, tmp_path):
-    r = strategy(railcosim, fmus, "b", tmp_path / "b", check=False)
-    assert r.returncode == 1
-    assert "rest_of_train" in r.stderr and "single_dof" in r.stderr, r.stderr
-    assert "panic" not in r.stderr
+@pytest.fixture(scope="module")
+def run_b(railcosim, fmus, tmp_path_factory):
+    out = tmp_path_factory.mktemp("b")
+    strategy(railcosim, fmus, "b", out)
+    return out
+
+
+@pytest.fixture(scope="module")
+def run_c(railcosim, fmus, tmp_path_factory):
+    out = tmp_path_factory.mktemp("c")
+    strategy(railcosim, fmus, "c", out)
+    return out
+
+
+def test_b_and_c_write_the_columns_and_summary_of_a(run_a, run_b, run_c):
+    ha, da = read_master_csv(run_a / "results.csv")
+    for run, which, size in ((run_b, "b", (283, 487)), (run_c, "c", (53, 257))):
+        h, d = read_master_csv(run / "results.csv")
+        assert h == ha and d.shape == da.shape, which
+        assert np.array_equal(d[:, 0], da[:, 0])
+        s = json.loads((run / "summary.json").read_text())
+        for key in ("step", "simulated_s", "init_s", "wall_s", "cpu_s", "rt_factor", "steps"):
+            assert key in s, key
+        assert (s["strategy"], s["force_direction"]) == (which, "tangential") and "order" not in s
+        assert (s["bodies"], s["dofs"]) == size, which
+        assert sorted(s["peak_yq"]) == [f"wagon{w}" for w in WAGONS]
+
+
+def test_b_follows_a_on_tangent_track(run_a, run_b, run_c):
+    # The same train: in b the boundary couplers are integrated with the rest of the train, in
+    # a TrainLTD's forces drive the group one step late; over 2 s of tangent track in the
+    # quasi-static start they differ by tens of N (0.5 % of the ~175 kN peak allowed) and
+    # 1e-4 m/s. c lumps the train into 9 blocks: wagon 120's speed within 0.01 m/s of b's.
+    ha, da = read_master_csv(run_a / "results.csv")
+    _, db = read_master_csv(run_b / "results.csv")
+    _, dc = read_master_csv(run_c / "results.csv")
+    v = ha.index("front.v")
+    assert np.max(np.abs(db[:, v] - da[:, v])) < 1e-4
+    assert np.max(np.abs(dc[:, v] - db[:, v])) < 0.01
+    for name in ("boundary.front.force", "boundary.rear.force"):
+        i = ha.index(name)
+        peak = np.max(np.abs(da[:, i]))
+        assert peak > 1e5, name
+        assert np.max(np.abs(db[:, i] - da[:, i])) < 0.005 * peak, name
 
 
 def test_packed_strategy_d_ssp_runs_as_the_loose_ssd(railcosim, fmus, tmp_path):
