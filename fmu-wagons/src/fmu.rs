@@ -897,6 +897,14 @@ impl Model for WagonGroupModel {
         let (s_front, v0) = train.vehicle_output(group.front_wagon - 1);
         // Strategies b and c: every other vehicle (or block) joins the group's integrator.
         let skip = (train.group_rear, train.group_front);
+        if self.rest_of_train != REST_EXTERNAL && (skip.0 == 0 || skip.1 + 1 >= train.n) {
+            return Err(ModelError::new(format!(
+                "{}: consist.group = {}..{}: rest_of_train = single_dof or big_masses needs a vehicle on each side of the group",
+                scenario_path.display(),
+                skip.0 + 1,
+                skip.1 + 1
+            )));
+        }
         match self.rest_of_train {
             REST_SINGLE_DOF => {
                 let set = BodySet::single_vehicles(&train, skip);
