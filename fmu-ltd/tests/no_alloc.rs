@@ -79,3 +79,44 @@ fn do_step_does_not_allocate() {
         );
     }
 }
+
+/// The borrowed-state evaluation of strategies b and c allocates nothing: single vehicles and
+/// lumped blocks (series gears) of the reference train, evaluated and committed 100 times.
+#[test]
+fn body_set_evaluation_does_not_allocate() {
+    use fmu_ltd::bodies::{BodySet, EndForce, InnerGears};
+    use fmu_ltd::draft_gear::GearState;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources/train4.toml");
+    let sc = fmu_ltd::Scenario::load(&path).unwrap();
+    let train = fmu_ltd::Train::new(&sc, false, 0.0, None);
+    let skip = (train.group_rear, train.group_front);
+    let sets = [
+        BodySet::single_vehicles(&train, skip),
+        BodySet::lumped(&train, &sc, "train4.toml", InnerGears::Series).unwrap(),
+    ];
+    for set in &sets {
+        let s: Vec<f64> = set.blocks.iter().map(|b| train.state.s[b.first]).collect();
+        let v: Vec<f64> = set.blocks.iter().map(|b| train.state.v[b.first]).collect();
+        let mut gears = vec![GearState::default(); set.joints.len()];
+        let ends = [EndForce {
+            body: 0,
+            front: false,
+            force: 1e3,
+        }];
+        let mut out = set.forces(&train);
+        let before = allocations();
+        for k in 0..100 {
+            set.evaluate(&train, k as f64 * 1e-3, &s, &v, &gears, &ends, &mut out);
+            out.commit(&mut gears);
+        }
+        let after = allocations();
+        assert_eq!(
+            after,
+            before,
+            "{} bodies: {} allocations",
+            set.len(),
+            after - before
+        );
+        assert!(out.net.iter().all(|f| f.is_finite()));
+    }
+}
