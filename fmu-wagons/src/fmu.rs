@@ -203,8 +203,14 @@ struct Run {
     integrator: SemiImplicitEuler,
     q: Vec<f64>,
     u: Vec<f64>,
-    /// Scratch accelerations of the end-of-step evaluation.
+    /// Accelerations of the end-of-step evaluation (at `t`, `q`, `u`, under the group's
+    /// inputs of then).
     a: Vec<f64>,
+    /// Whether the group's last evaluation is the one at the current state (`t`, `q`, `u`,
+    /// committed hidden states): then the next step's first sub-step reuses it, with only the
+    /// boundary forces changed to the new inputs ([`WagonGroup::rebase_inputs`]), instead of
+    /// evaluating the same state again.
+    primed: bool,
     /// Initial position (wagon 120's centre, m) and speed (m/s).
     s_front: f64,
     v0: f64,
@@ -229,6 +235,9 @@ struct RunState {
     q: Vec<f64>,
     u: Vec<f64>,
     hidden: HiddenState,
+    /// The inputs of the end-of-step evaluation (the restore repeats it, so that the
+    /// continuation reuses it exactly as the saved instance would).
+    eval_inputs: BoundaryInputs,
     q_static: [f64; WHEELS],
     chain: YqChain,
     out: [f64; OUTPUTS],
@@ -386,8 +395,10 @@ impl WagonGroupModel {
         run.u = st.u;
         g.locate_kinks(&run.q);
         // The initial outputs: one evaluation at the solved state (commits nothing).
+        run.primed = false;
         g.evaluate(t0, &run.q, &run.u, &mut run.a)
             .map_err(|e| ModelError::new(format!("initial state: {e}")))?;
+        run.primed = true;
         for (k, wf) in g.wheel_forces.iter().enumerate() {
             for (side, w) in wf.wheels.iter().enumerate() {
                 run.q_static[2 * k + side] = w.vertical;
@@ -840,6 +851,7 @@ impl Model for WagonGroupModel {
             q: vec![0.0; dofs],
             u: vec![0.0; dofs],
             a: vec![0.0; dofs],
+            primed: false,
             s_front,
             v0,
             q_static: [0.0; WHEELS],
@@ -864,17 +876,31 @@ impl Model for WagonGroupModel {
             .run
             .as_mut()
             .ok_or_else(|| ModelError::new("doStep before initialization"))?;
-        run.group.inputs = inputs;
         let n = SemiImplicitEuler::substeps(h, max_step);
         let dt = h / n as f64;
         for k in 0..n {
             let tk = t + dt * k as f64;
             // The arc lengths at tk, where the sub-step evaluates the forces.
             let (_, s) = run.signals();
-            if let Err(e) =
+            let stepped = if std::mem::take(&mut run.primed) {
+                // The end-of-step evaluation of the last step is this state's: only the
+                // boundary forces follow the new inputs.
+                run.group.rebase_inputs(tk, inputs, &mut run.a).map(|()| {
+                    SemiImplicitEuler::substep_from(
+                        &mut run.group,
+                        dt,
+                        &run.a,
+                        &mut run.q,
+                        &mut run.u,
+                    )
+                })
+            } else {
+                run.group.inputs = inputs;
                 run.integrator
                     .advance(&mut run.group, tk, dt, dt, &mut run.q, &mut run.u)
-            {
+                    .map(|_| ())
+            };
+            if let Err(e) = stepped {
                 run.update_outputs();
                 return Err(group_error(e));
             }
@@ -886,6 +912,7 @@ impl Model for WagonGroupModel {
             run.update_outputs();
             return Err(group_error(e));
         }
+        run.primed = true;
         let (yq, s) = run.signals();
         run.chain.feed(t_end, &yq, &s);
         run.t = t_end;
@@ -1013,6 +1040,7 @@ impl Model for WagonGroupModel {
                 q: r.q.clone(),
                 u: r.u.clone(),
                 hidden: r.group.hidden_state(),
+                eval_inputs: r.group.inputs,
                 q_static: r.q_static,
                 chain: r.chain.clone(),
                 out: r.out,
@@ -1033,7 +1061,11 @@ impl Model for WagonGroupModel {
             r.chain.clone_from(&s.chain);
             r.out = s.out;
             r.t = s.t;
-            r.group.inputs = state.inputs;
+            r.group.inputs = s.eval_inputs;
+            // Repeat the saved instance's end-of-step evaluation (deterministic in the state),
+            // so that the continuation reuses it as the saved instance would: bit for bit. If
+            // it fails, the next step evaluates afresh and reports the failure.
+            r.primed = r.group.evaluate(r.t, &r.q, &r.u, &mut r.a).is_ok();
         }
         self.inputs = state.inputs;
         self.running = state.running;
@@ -1053,9 +1085,16 @@ impl Model for WagonGroupModel {
             .bool(state.dirty)
             .bool(state.run.is_some());
         if let Some(r) = &state.run {
+            let e = &r.eval_inputs;
             w.f64s(&r.q)
                 .f64s(&r.u)
                 .f64s(&r.hidden.values())
+                .f64(e.front_force)
+                .f64(e.rear_force)
+                .f64(e.front_neighbour.0)
+                .f64(e.front_neighbour.1)
+                .f64(e.rear_neighbour.0)
+                .f64(e.rear_neighbour.1)
                 .f64s(&r.q_static)
                 .f64s(&r.out)
                 .f64(r.t);
@@ -1090,6 +1129,12 @@ impl Model for WagonGroupModel {
                 hidden.set_values(&r.f64s()?).ok_or_else(|| {
                     ModelError::new("FMU state: hidden states of a different group")
                 })?;
+                let eval_inputs = BoundaryInputs {
+                    front_force: r.f64()?,
+                    rear_force: r.f64()?,
+                    front_neighbour: (r.f64()?, r.f64()?),
+                    rear_neighbour: (r.f64()?, r.f64()?),
+                };
                 let mut q_static = [0.0; WHEELS];
                 r.f64s_into(&mut q_static)?;
                 let mut out = [0.0; OUTPUTS];
@@ -1101,6 +1146,7 @@ impl Model for WagonGroupModel {
                     q,
                     u,
                     hidden,
+                    eval_inputs,
                     q_static,
                     chain,
                     out,

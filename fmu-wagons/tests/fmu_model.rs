@@ -219,6 +219,58 @@ fn tangent_run_holds_the_static_wheel_loads_and_states_restore_bit_for_bit() {
     assert!(m.deserialize_state(&bytes[..bytes.len() - 3]).is_err());
 }
 
+/// The state a co-simulation master with rollback saves: after it has set the next step's
+/// inputs, before the step (the inputs change at every step here, as from a partner FMU).
+/// Restored from the serialized bytes, the run continues bit for bit: the restore must bring
+/// back the inputs of the last end-of-step evaluation (which the next step reuses) apart from
+/// the inputs already set, or the first sub-step would apply the wrong boundary forces.
+#[test]
+fn a_state_saved_after_new_inputs_continues_bit_for_bit() {
+    let log = Logger::silent();
+    let mut m = model();
+    m.setup_experiment(0.0, None).unwrap();
+    m.enter_initialization(&log).unwrap();
+    m.exit_initialization(&log).unwrap();
+    let outputs: Vec<u32> = WagonGroupModel::variables()
+        .unwrap()
+        .variables()
+        .iter()
+        .filter(|v| v.name.starts_with("wagon[") && matches!(v.kind, VariableType::Real { .. }))
+        .map(|v| v.value_reference)
+        .collect();
+    let h = 1e-3;
+    let force = |k: usize| 20e3 * (k as f64 * 0.3).sin();
+    let mut t = 0.0;
+    for k in 0..20 {
+        m.set_real(VR_FRONT_FORCE, force(k)).unwrap();
+        m.set_real(VR_REAR_FORCE, 0.5 * force(k + 3)).unwrap();
+        m.do_step(t, h, &log).unwrap();
+        t += h;
+    }
+    m.set_real(VR_FRONT_FORCE, force(20)).unwrap();
+    let mut bytes = Vec::new();
+    WagonGroupModel::serialize_state(&m.save_state(), &mut bytes);
+    let (t_saved, mut first) = (t, Vec::new());
+    for k in 20..40 {
+        m.set_real(VR_FRONT_FORCE, force(k)).unwrap();
+        m.do_step(t, h, &log).unwrap();
+        t += h;
+        first.push(all_outputs(&mut m, &outputs));
+    }
+    m.restore_state(&m.deserialize_state(&bytes).unwrap());
+    assert_eq!(m.get_real(VR_FRONT_FORCE).unwrap(), force(20));
+    t = t_saved;
+    for (n, k) in (20..40).enumerate() {
+        m.set_real(VR_FRONT_FORCE, force(k)).unwrap();
+        m.do_step(t, h, &log).unwrap();
+        t += h;
+        assert!(
+            all_outputs(&mut m, &outputs) == first[n],
+            "restored run differs at step {n}"
+        );
+    }
+}
+
 /// A lateral pull the flanges cannot hold ends the simulation as FMI 2.0 provides (a result,
 /// not a fault): the front neighbour's pivot 0.4 m to the left of the centreline, 600 kN of
 /// tension along the coupler line (coupler_line) put about 600 kN x 0.4 / 1.3 = 180 kN

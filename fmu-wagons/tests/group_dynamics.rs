@@ -262,3 +262,66 @@ fn the_leading_wheelset_enters_the_transition_without_unloading() {
         "Q from {lo:.0} to {hi:.0} N, static {q_static:.0} N"
     );
 }
+
+/// The FMU reuses its end-of-step evaluation as the next step's first, changing only the
+/// boundary forces to the new inputs (`WagonGroup::rebase_inputs`). That must equal a fresh
+/// evaluation under the new inputs: every acceleration within 1e-9 of its scale (round-off of
+/// the force difference; a missing moment of the changed force, a wrong body or a stale
+/// spin-up acceleration would be off by orders more), and exactly when the inputs are the
+/// same. Checked on a yawed, laterally displaced state in the cant ramp of curve 1 (so every
+/// term is nonzero), in both force directions.
+#[test]
+fn rebased_inputs_equal_a_fresh_evaluation() {
+    use fmu_wagons::group::{BoundaryInputs, ForceDirection};
+    let (mut g, solver) = load();
+    g.inputs.front_force = 150_000.0;
+    g.inputs.rear_force = 120_000.0;
+    let st = g.quasi_static(27_990.0, 18.5, &solver).unwrap();
+    let (mut q, u) = (st.q.clone(), st.u.clone());
+    // Move the state into the transition and off the centreline.
+    for b in &g.bodies {
+        q[b.offset] += 30.0;
+        q[b.offset + 1] += 0.004;
+    }
+    let old = g.inputs;
+    let new = BoundaryInputs {
+        front_force: 180_000.0,
+        rear_force: 90_000.0,
+        front_neighbour: (old.front_neighbour.0 + 30.1, 0.02),
+        rear_neighbour: (old.rear_neighbour.0 + 29.9, -0.015),
+    };
+    for direction in [ForceDirection::Tangential, ForceDirection::CouplerLine] {
+        g.force_direction = direction;
+        let t = 1.0;
+        let mut fresh = vec![0.0; g.dofs];
+        g.inputs = new;
+        g.evaluate(t, &q, &u, &mut fresh).unwrap();
+        let mut rebased = vec![0.0; g.dofs];
+        g.inputs = old;
+        g.evaluate(t, &q, &u, &mut rebased).unwrap();
+        let before = rebased.clone();
+        g.rebase_inputs(t, old, &mut rebased).unwrap();
+        assert_eq!(
+            before, rebased,
+            "{direction:?}: unchanged inputs must change nothing"
+        );
+        g.rebase_inputs(t, new, &mut rebased).unwrap();
+        assert_eq!(g.inputs, new);
+        let scale = fresh.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let mut changed = 0;
+        for (i, (f, r)) in fresh.iter().zip(&rebased).enumerate() {
+            assert!(
+                (f - r).abs() <= 1e-9 * scale,
+                "{direction:?}: coordinate {i}: fresh {f} vs rebased {r}"
+            );
+            if (before[i] - f).abs() > 1e-6 * scale {
+                changed += 1;
+            }
+        }
+        // The inputs do move the end carbodies (else the test would prove nothing).
+        assert!(
+            changed >= 2,
+            "{direction:?}: only {changed} accelerations changed"
+        );
+    }
+}

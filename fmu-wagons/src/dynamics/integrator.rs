@@ -67,14 +67,29 @@ impl SemiImplicitEuler {
         for k in 0..n {
             let tk = t + dt * k as f64;
             model.accelerations(tk, q, u, &mut self.a)?;
-            model.commit();
-            for ((qi, ui), ai) in q.iter_mut().zip(u.iter_mut()).zip(&self.a) {
-                *ui += dt * ai;
-                *qi += dt * *ui;
-            }
-            model.after_substep(q, u);
+            Self::substep_from(model, dt, &self.a, q, u);
         }
         Ok(n)
+    }
+
+    /// One sub-step of length `dt` (s) from accelerations `a` that the model has already
+    /// evaluated at `(q, u)` (its trial hidden states are those of that evaluation): commit,
+    /// `u += dt a`, `q += dt u`, then the model's `after_substep`. [`Self::advance`] does the
+    /// same after each evaluation.
+    #[inline]
+    pub fn substep_from<D: Dynamics>(
+        model: &mut D,
+        dt: f64,
+        a: &[f64],
+        q: &mut [f64],
+        u: &mut [f64],
+    ) {
+        model.commit();
+        for ((qi, ui), ai) in q.iter_mut().zip(u.iter_mut()).zip(a) {
+            *ui += dt * ai;
+            *qi += dt * *ui;
+        }
+        model.after_substep(q, u);
     }
 }
 

@@ -957,17 +957,10 @@ impl WagonGroup {
             self.apply_point_force(cp.rear, &pr, &(e * f));
             self.apply_point_force(cp.front, &pf, &(-e * f));
         }
-        let front = Self::body_index(0, CARBODY);
-        let rear = Self::body_index(WAGONS - 1, CARBODY);
-        let pf = self.kin[front].point(&self.front_pivot);
-        let pr = self.kin[rear].point(&self.rear_pivot);
-        let s_front = self.kin[front].frame.s + self.front_pivot.x;
-        let s_rear = self.kin[rear].frame.s + self.rear_pivot.x;
-        let dir_front = self.boundary_direction(0, s_front, &pf, self.inputs.front_neighbour);
-        let dir_rear = self.boundary_direction(1, s_rear, &pr, self.inputs.rear_neighbour);
-        let (ff, fr) = (self.inputs.front_force, self.inputs.rear_force);
-        self.apply_point_force(front, &pf, &(dir_front * ff));
-        self.apply_point_force(rear, &pr, &(dir_rear * fr));
+        let inputs = self.inputs;
+        for (b, p, f) in self.boundary_loads(&inputs) {
+            self.apply_point_force(b, &p, &f);
+        }
         for w in 0..WAGONS {
             let b = Self::body_index(w, CARBODY);
             let k = self.kin[b];
@@ -981,6 +974,67 @@ impl WagonGroup {
             let tangent = k.frame.rotation.column(0).into_owned();
             let marker = k.frame.position;
             self.apply_point_force(b, &marker, &(tangent * (dir * magnitude)));
+        }
+    }
+
+    /// The two boundary forces that `inputs` put on the group at the evaluated kinematics:
+    /// per end (front, rear) the carbody, the pivot (global) and the force (global, N).
+    fn boundary_loads(
+        &mut self,
+        inputs: &BoundaryInputs,
+    ) -> [(usize, Vector3<f64>, Vector3<f64>); 2] {
+        let front = Self::body_index(0, CARBODY);
+        let rear = Self::body_index(WAGONS - 1, CARBODY);
+        let pf = self.kin[front].point(&self.front_pivot);
+        let pr = self.kin[rear].point(&self.rear_pivot);
+        let s_front = self.kin[front].frame.s + self.front_pivot.x;
+        let s_rear = self.kin[rear].frame.s + self.rear_pivot.x;
+        let dir_front = self.boundary_direction(0, s_front, &pf, inputs.front_neighbour);
+        let dir_rear = self.boundary_direction(1, s_rear, &pr, inputs.rear_neighbour);
+        [
+            (front, pf, dir_front * inputs.front_force),
+            (rear, pr, dir_rear * inputs.rear_force),
+        ]
+    }
+
+    /// Change the boundary inputs of the last evaluation (at `t`) to `inputs` without
+    /// evaluating again: the inputs enter only the two boundary forces, which act on the two
+    /// end carbodies, so those bodies' accelerations in `a` are recomputed from the changed
+    /// loads and everything else stands; the wheelsets' spin-up accelerations are then taken
+    /// from `a` as [`Dynamics::accelerations`] takes them. The
+    /// result equals a fresh [`WagonGroup::evaluate`] under `inputs` up to round-off (exactly
+    /// when the inputs are unchanged). This is what lets the FMU's end-of-step evaluation (for
+    /// its outputs) serve as the first sub-step of the next step, whose inputs the master has
+    /// changed in between: one force evaluation fewer per communication step.
+    pub fn rebase_inputs(
+        &mut self,
+        t: f64,
+        inputs: BoundaryInputs,
+        a: &mut [f64],
+    ) -> Result<(), GroupError> {
+        let old_inputs = self.inputs;
+        let old = self.boundary_loads(&old_inputs);
+        let new = self.boundary_loads(&inputs);
+        self.inputs = inputs;
+        for ((b, p, f_old), (_, _, f_new)) in old.iter().zip(&new) {
+            self.apply_point_force(*b, p, &(f_new - f_old));
+            self.body_acceleration(*b, t, a)?;
+        }
+        // Every wagon's: the end-of-step evaluation (`evaluate`) set none of them.
+        for w in 0..WAGONS {
+            self.wheelset_accelerations(w, a);
+        }
+        Ok(())
+    }
+
+    /// The spin-up accelerations (trial) of wagon `w`'s wheelsets from `a`: they follow the
+    /// train's acceleration, the wagon's carbody's, not the wheelset's own longitudinal
+    /// vibration on its pads.
+    fn wheelset_accelerations(&mut self, w: usize, a: &[f64]) {
+        let carbody = Self::body_index(w, CARBODY);
+        let acc = a[self.bodies[carbody].offset + slot::S];
+        for ws in &mut self.wheelsets[w * 4..w * 4 + 4] {
+            ws.accel_trial = acc;
         }
     }
 
@@ -1067,29 +1121,29 @@ impl WagonGroup {
     /// Stage 5: every body's equations of motion in its frame give the accelerations `a`.
     pub fn stage_dynamics(&mut self, t: f64, a: &mut [f64]) -> Result<(), GroupError> {
         for i in 0..self.bodies.len() {
-            let b = &self.bodies[i];
-            let spin = match b.kind {
-                BodyKind::Wheelset { axle } => self.wheelsets[b.wagon * 4 + axle].spin_trial,
-                _ => 0.0,
-            };
-            let acc = self.kin[i].accelerations(
-                b.joint,
-                &b.inertia,
-                &self.force[i],
-                &self.moment[i],
-                spin,
-            );
-            if acc.iter().any(|x| !x.is_finite()) {
-                return Err(GroupError::Fault {
-                    body: b.describe(self.front_wagon),
-                    t,
-                    message:
-                        "non-finite acceleration (the state has diverged: reduce solver.max_step)"
-                            .into(),
-                });
-            }
-            self.pack(i, &acc, a);
+            self.body_acceleration(i, t, a)?;
         }
+        Ok(())
+    }
+
+    /// Body `i`'s equations of motion in its frame, from the loads summed so far, into `a`.
+    fn body_acceleration(&mut self, i: usize, t: f64, a: &mut [f64]) -> Result<(), GroupError> {
+        let b = &self.bodies[i];
+        let spin = match b.kind {
+            BodyKind::Wheelset { axle } => self.wheelsets[b.wagon * 4 + axle].spin_trial,
+            _ => 0.0,
+        };
+        let acc =
+            self.kin[i].accelerations(b.joint, &b.inertia, &self.force[i], &self.moment[i], spin);
+        if acc.iter().any(|x| !x.is_finite()) {
+            return Err(GroupError::Fault {
+                body: b.describe(self.front_wagon),
+                t,
+                message: "non-finite acceleration (the state has diverged: reduce solver.max_step)"
+                    .into(),
+            });
+        }
+        self.pack(i, &acc, a);
         Ok(())
     }
 
@@ -1244,11 +1298,8 @@ impl Dynamics for WagonGroup {
         a: &mut [f64],
     ) -> Result<(), GroupError> {
         self.evaluate(t, q, u, a)?;
-        // The spin-up torque follows the train's acceleration: the wagon's carbody, not the
-        // wheelset's own longitudinal vibration on its pads.
-        for ws in &mut self.wheelsets {
-            let carbody = Self::body_index(self.bodies[ws.body].wagon, CARBODY);
-            ws.accel_trial = a[self.bodies[carbody].offset + slot::S];
+        for w in 0..WAGONS {
+            self.wheelset_accelerations(w, a);
         }
         Ok(())
     }
