@@ -242,6 +242,8 @@ struct RunState {
     /// The inputs of the end-of-step evaluation (the restore repeats it, so that the
     /// continuation reuses it exactly as the saved instance would).
     eval_inputs: BoundaryInputs,
+    /// Whether the saved instance held that evaluation (false after a failed step).
+    primed: bool,
     q_static: [f64; WHEELS],
     chain: YqChain,
     out: [f64; OUTPUTS],
@@ -321,6 +323,7 @@ fn place_rest(
         rest.gears[nj + k] = tr.gear.loaded_state(*x);
     }
     g.rest = Some(rest);
+    let mut miss = f64::INFINITY;
     for _ in 0..6 {
         g.evaluate(t0, q, u, a)?;
         let r = g.rest.as_ref().expect("attached");
@@ -328,12 +331,23 @@ fn place_rest(
             target[0] - r.boundary_extension[0],
             target[1] - r.boundary_extension[1],
         ];
+        miss = dx[0].abs().max(dx[1].abs());
+        if miss < 1e-12 {
+            return Ok(());
+        }
         // Front: the neighbour ahead moves forward to extend; rear: backward.
         r.shift(q, true, dx[0]);
         r.shift(q, false, -dx[1]);
-        if dx[0].abs().max(dx[1].abs()) < 1e-12 {
-            break;
-        }
+    }
+    // The extension's slope in the shift is about 1: two passes normally suffice.
+    if miss > 1e-9 {
+        return Err(GroupError::Fault {
+            body: "boundary couplers 116 and 120".into(),
+            t: t0,
+            message: format!(
+                "placing the rest of the train: the boundary extensions miss their loaded values by {miss:e} m after 6 passes"
+            ),
+        });
     }
     Ok(())
 }
@@ -442,8 +456,12 @@ impl WagonGroupModel {
         g.force_direction = direction;
         // With the rest of the train: the group's static state under the train's own
         // quasi-static boundary forces (coupler 120 and 116) and neighbour pivots, the rest
-        // taken out of the model for that solve.
+        // taken out of the model for that solve; along the coupler line, as the point-to-point
+        // boundary couplers of b and c act (their lateral component in a curve).
         let rest = g.rest.take();
+        if rest.is_some() {
+            g.force_direction = ForceDirection::CouplerLine;
+        }
         if let Some(r) = &rest {
             let tr = &r.train;
             let (gr, gf) = (tr.group_rear, tr.group_front);
@@ -456,6 +474,7 @@ impl WagonGroupModel {
         }
         let st = g.quasi_static(run.s_front, run.v0, &run.solver);
         g.inputs = inputs;
+        g.force_direction = direction;
         g.rest = rest;
         let st = st.map_err(|e| ModelError::new(format!("initial state: {e}")))?;
         run.q[..st.q.len()].copy_from_slice(&st.q);
@@ -1133,6 +1152,7 @@ impl Model for WagonGroupModel {
                 u: r.u.clone(),
                 hidden: r.group.hidden_state(),
                 eval_inputs: r.group.inputs,
+                primed: r.primed,
                 q_static: r.q_static,
                 chain: r.chain.clone(),
                 out: r.out,
@@ -1157,7 +1177,7 @@ impl Model for WagonGroupModel {
             // Repeat the saved instance's end-of-step evaluation (deterministic in the state),
             // so that the continuation reuses it as the saved instance would: bit for bit. If
             // it fails, the next step evaluates afresh and reports the failure.
-            r.primed = r.group.evaluate(r.t, &r.q, &r.u, &mut r.a).is_ok();
+            r.primed = s.primed && r.group.evaluate(r.t, &r.q, &r.u, &mut r.a).is_ok();
         }
         self.inputs = state.inputs;
         self.running = state.running;
@@ -1187,6 +1207,7 @@ impl Model for WagonGroupModel {
                 .f64(e.front_neighbour.1)
                 .f64(e.rear_neighbour.0)
                 .f64(e.rear_neighbour.1)
+                .bool(r.primed)
                 .f64s(&r.q_static)
                 .f64s(&r.out)
                 .f64(r.t);
@@ -1227,6 +1248,7 @@ impl Model for WagonGroupModel {
                     front_neighbour: (r.f64()?, r.f64()?),
                     rear_neighbour: (r.f64()?, r.f64()?),
                 };
+                let primed = r.bool()?;
                 let mut q_static = [0.0; WHEELS];
                 r.f64s_into(&mut q_static)?;
                 let mut out = [0.0; OUTPUTS];
@@ -1239,6 +1261,7 @@ impl Model for WagonGroupModel {
                     u,
                     hidden,
                     eval_inputs,
+                    primed,
                     q_static,
                     chain,
                     out,

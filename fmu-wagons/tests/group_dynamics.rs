@@ -290,13 +290,22 @@ fn rebased_inputs_equal_a_fresh_evaluation() {
         front_neighbour: (old.front_neighbour.0 + 30.1, 0.02),
         rear_neighbour: (old.rear_neighbour.0 + 29.9, -0.015),
     };
+    use fmu_wagons::dynamics::integrator::Dynamics;
+    let hidden = g.hidden_state();
     for direction in [ForceDirection::Tangential, ForceDirection::CouplerLine] {
         g.force_direction = direction;
         let t = 1.0;
+        // Fresh: what a sub-step evaluates, committed (the spin-up accelerations included).
         let mut fresh = vec![0.0; g.dofs];
+        g.set_hidden_state(&hidden);
         g.inputs = new;
-        g.evaluate(t, &q, &u, &mut fresh).unwrap();
+        g.accelerations(t, &q, &u, &mut fresh).unwrap();
+        g.commit();
+        let fresh_hidden = g.hidden_state().values();
+        // Rebased: the FMU's end-of-step evaluation (evaluate, which sets no spin-up
+        // acceleration) under the old inputs, then the new inputs, committed.
         let mut rebased = vec![0.0; g.dofs];
+        g.set_hidden_state(&hidden);
         g.inputs = old;
         g.evaluate(t, &q, &u, &mut rebased).unwrap();
         let before = rebased.clone();
@@ -307,6 +316,17 @@ fn rebased_inputs_equal_a_fresh_evaluation() {
         );
         g.rebase_inputs(t, new, &mut rebased).unwrap();
         assert_eq!(g.inputs, new);
+        g.commit();
+        for (i, (f, r)) in fresh_hidden
+            .iter()
+            .zip(g.hidden_state().values())
+            .enumerate()
+        {
+            assert!(
+                (f - r).abs() <= 1e-9 * f.abs().max(1.0),
+                "{direction:?}: hidden state {i}: fresh {f} vs rebased {r}"
+            );
+        }
         let scale = fresh.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         let mut changed = 0;
         for (i, (f, r)) in fresh.iter().zip(&rebased).enumerate() {
