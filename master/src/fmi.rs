@@ -870,8 +870,10 @@ impl Drop for Instance {
                 log::warn!("{e}");
             }
         }
-        // After fmi2Error only fmi2FreeInstance is called (the FMU frees what it holds).
-        if !matches!(self.phase, Phase::Failed | Phase::Fatal) && !self.saved.is_null() {
+        // FMI 2.0 allows fmi2FreeFMUstate after fmi2Error and fmi2Discard, and the state is
+        // the master's to free (our FMUs' fmi2FreeInstance leaves it); after fmi2Fatal nothing
+        // is called.
+        if self.phase != Phase::Fatal && !self.saved.is_null() {
             // SAFETY: valid component and its own state, freed once (the FMU sets it to NULL).
             let s = unsafe { (self.api.fmi2FreeFMUstate)(self.component, &mut self.saved) };
             if s != sys::fmi2Status_fmi2OK {
