@@ -22,12 +22,15 @@
 //! units of the variable's typical magnitude, the largest over the inputs. A zero-order hold's
 //! deviation is first order in h (p = 0), so the controller is
 //!
-//! h_new = h clamp(SAFETY (tol / err)^(1/(p+1)), MIN_FACTOR, MAX_FACTOR)
+//! r = SAFETY (tol / err)^(1/(p+1)), h_retry = h clamp(r, MIN_FACTOR, MAX_FACTOR)
 //!
 //! with SAFETY 0.9, factors 0.2..2, bounded by `--min-step` and `--max-step` (and the next
 //! output point). err > tol: the states are restored (`fmi2SetFMUstate`), the exchanged values
-//! put back, and the step retried with h_new (a rejection); at the minimum step the step is
-//! accepted anyway (counted as forced, a warning at the first). Discrete (Integer, Boolean)
+//! put back, and the step retried with h_retry (a rejection); at the minimum step the step is
+//! accepted anyway (counted as forced, warnings at the first and after every
+//! [`FORCED_RUN_WARNING`] in a row). err <= tol: the next step is [`proposal`] (growth from the
+//! controller's proposal, not from a sliver cut to land on an output point; none right after a
+//! rejection). A non-finite output is an error naming it. Discrete (Integer, Boolean)
 //! connections are exchanged but not in the norm.
 
 use std::fmt::Write as _;
@@ -57,6 +60,10 @@ pub const HOLD_ORDER: i32 = 0;
 pub const DEFAULT_TOLERANCE: f64 = 1e-4;
 /// The default smallest communication step, s.
 pub const DEFAULT_MIN_STEP: f64 = 1e-6;
+/// `--min-step` is at least this many rounding units (ulps) of the stop time.
+pub const MIN_STEP_ULPS: f64 = 1e4;
+/// After this many consecutive steps forced at `--min-step`, and every as many more, a warning.
+pub const FORCED_RUN_WARNING: u64 = 1000;
 
 /// What `--step auto` asks for.
 #[derive(Debug, Clone)]
@@ -91,8 +98,9 @@ impl AutoStep {
         }
     }
 
-    /// Checks the numbers against the output grid's step `grid` (s).
-    fn check(&self, grid: f64) -> Result<f64> {
+    /// Checks the numbers against the output grid's step `grid` (s) and the stop time `stop`
+    /// (s); returns the largest step, s: `--max-step` reduced to the output interval.
+    fn check(&self, grid: f64, stop: f64) -> Result<f64> {
         if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
             bail!(
                 "--tolerance {}: must be a positive number",
@@ -105,21 +113,49 @@ impl AutoStep {
                 num(self.min_step)
             );
         }
-        let max = self.max_step.unwrap_or(grid);
-        if !(max.is_finite() && max > 0.0) {
+        // t + min_step must be a new time with a step length near min_step: a step below some
+        // thousands of ulps of the time would round to another length or to no step at all.
+        let ulps = self.min_step / (f64::EPSILON * stop.abs().max(1.0));
+        if ulps < MIN_STEP_ULPS {
             bail!(
-                "--max-step {}: must be a positive number of seconds",
-                num(max)
+                "--min-step {} s: too small for times up to the stop time {} s (at least {} s: {MIN_STEP_ULPS:e} times the rounding unit of that time)",
+                num(self.min_step),
+                num(stop),
+                num(MIN_STEP_ULPS * f64::EPSILON * stop.abs().max(1.0))
             );
         }
-        if max < self.min_step {
-            bail!(
-                "--max-step {} s is below --min-step {} s",
-                num(max),
-                num(self.min_step)
-            );
+        if let Some(max) = self.max_step {
+            if !(max.is_finite() && max > 0.0) {
+                bail!(
+                    "--max-step {}: must be a positive number of seconds",
+                    num(max)
+                );
+            }
+            if max > grid {
+                log::warn!(
+                    "--max-step {} s is above the output interval {} s: the step lands on every output point, so it is at most {} s",
+                    num(max),
+                    num(grid),
+                    num(grid)
+                );
+            }
         }
-        Ok(max.min(grid))
+        let cap = self.max_step.map_or(grid, |m| m.min(grid));
+        if cap < self.min_step {
+            match self.max_step {
+                Some(m) if m < grid => bail!(
+                    "--max-step {} s is below --min-step {} s",
+                    num(m),
+                    num(self.min_step)
+                ),
+                _ => bail!(
+                    "--min-step {} s is above the output interval {} s, which bounds the step (it lands on every output point)",
+                    num(self.min_step),
+                    num(grid)
+                ),
+            }
+        }
+        Ok(cap)
     }
 }
 
@@ -154,10 +190,12 @@ pub fn check_capable(setup: &Setup) -> Result<()> {
     Ok(())
 }
 
-/// One Real input in the error norm: its bus slot and the weight |a| / scale.
+/// One Real input in the error norm: its bus slot, the weight |a| / scale, and the source
+/// output's name for errors (`FMU "B" (Oscillator.fmu) output "x"`).
 struct Term {
     slot: usize,
     weight: f64,
+    source: String,
 }
 
 fn real_nominal(v: &model_description::ScalarVariable) -> Option<f64> {
@@ -190,6 +228,7 @@ fn terms(comps: &[Comp]) -> Vec<Term> {
             out.push(Term {
                 slot,
                 weight: a.abs() / scale.unwrap_or(1.0),
+                source: source_name(comps, slot),
             });
         }
     }
@@ -209,26 +248,74 @@ fn source_nominal(comps: &[Comp], slot: usize) -> Option<f64> {
     })
 }
 
-#[inline]
-fn estimate(terms: &[Term], before: &[f64], after: &[f64]) -> f64 {
-    terms.iter().fold(0.0, |m: f64, t| {
-        let e = t.weight * (after[t.slot] - before[t.slot]).abs();
-        // A NaN output is an error of its own kind: never accepted as small.
-        if e.is_nan() {
-            f64::INFINITY
-        } else {
-            m.max(e)
-        }
-    })
+/// Names the output in bus slot `slot` for errors.
+fn source_name(comps: &[Comp], slot: usize) -> String {
+    comps
+        .iter()
+        .find_map(|c| {
+            let i = slot.checked_sub(c.out_real_off)?;
+            let vr = *c.out_real.get(i)?;
+            let name = c
+                .fmu
+                .description
+                .model_variables
+                .iter()
+                .find(|v| v.value_reference == vr && matches!(v.kind, VariableType::Real { .. }))
+                .map_or_else(|| format!("value reference {vr}"), |v| v.name.clone());
+            Some(format!(
+                "FMU \"{}\" ({}) output \"{name}\"",
+                c.inst.instance_name(),
+                c.fmu.file_name
+            ))
+        })
+        .unwrap_or_else(|| format!("bus slot {slot}"))
 }
 
-/// The controller's factor for an estimate `err` against `tol`.
+/// The error norm of the module doc; `Err(i)`: term i's value after the step is not finite
+/// (NaN or infinite), which no step size mends.
+#[inline]
+fn estimate(terms: &[Term], before: &[f64], after: &[f64]) -> Result<f64, usize> {
+    let mut m = 0.0f64;
+    for (i, t) in terms.iter().enumerate() {
+        if !after[t.slot].is_finite() {
+            return Err(i);
+        }
+        // Finite values whose difference overflows give +inf: rejected, never NaN.
+        m = m.max(t.weight * (after[t.slot] - before[t.slot]).abs());
+    }
+    Ok(m)
+}
+
+/// The controller's factor for an estimate `err` against `tol`, bounded for a retry.
 #[inline]
 pub fn factor(err: f64, tol: f64) -> f64 {
+    ratio(err, tol).clamp(MIN_FACTOR, MAX_FACTOR)
+}
+
+/// The controller's unbounded ratio SAFETY (tol / err)^(1/(p+1)) (infinite at err = 0).
+#[inline]
+fn ratio(err: f64, tol: f64) -> f64 {
     if err == 0.0 {
-        return MAX_FACTOR;
+        return f64::INFINITY;
     }
-    (SAFETY * (tol / err).powf(1.0 / f64::from(HOLD_ORDER + 1))).clamp(MIN_FACTOR, MAX_FACTOR)
+    SAFETY * (tol / err).powf(1.0 / f64::from(HOLD_ORDER + 1))
+}
+
+/// The step proposed after an accepted step of `used` s with estimate `err`, s (before the
+/// `--min-step`/`--max-step` bounds): `used` times the controller's ratio, at least
+/// `used * MIN_FACTOR` and at most `max(used, proposed) * MAX_FACTOR`, where `proposed` is the
+/// step the controller had proposed for it (s; longer than `used` when that was shortened to
+/// land on an output point), so that a sliver does not cap the growth. After a rejection
+/// (`rejected`), no growth: at most `used`, the usual guard against cycling between accepting
+/// and rejecting.
+#[inline]
+pub fn proposal(used: f64, proposed: f64, err: f64, tol: f64, rejected: bool) -> f64 {
+    let upper = if rejected {
+        used
+    } else {
+        used.max(proposed) * MAX_FACTOR
+    };
+    (used * ratio(err, tol)).min(upper).max(used * MIN_FACTOR)
 }
 
 /// One communication step of every component from `t` to `t + h` (s), as the fixed loop's
@@ -290,7 +377,8 @@ impl Engine {
     /// returns the summary (with its `autostep` part). The output rows are those of the fixed
     /// grid of the setup's step.
     pub fn run_auto(mut self, a: &AutoStep) -> Result<Summary> {
-        let max_step = a.check(self.step)?;
+        self.warn_stop_off_grid("output interval");
+        let max_step = a.check(self.step, self.start + self.steps as f64 * self.step)?;
         let result = self.auto_steps(a, max_step);
         let sink = self.sink.take().expect("open sink");
         let written = sink.finish();
@@ -433,6 +521,8 @@ impl Engine {
         };
         let mut h_ctrl = a.first_step.unwrap_or(max_step).clamp(min_step, max_step);
         let mut since_output = 0u64;
+        // Consecutive steps forced at --min-step.
+        let mut forced_run = 0u64;
         let mut t = self.start;
         for k in 0..self.steps {
             let t_grid = self.start + (k + 1) as f64 * self.step;
@@ -458,14 +548,35 @@ impl Engine {
                 let err = loop {
                     let lands = h >= remaining;
                     let t_next = if lands { t_grid } else { t + h };
+                    if t_next <= t {
+                        bail!(
+                            "--step auto: the step of {} s from t = {} s does not advance the time (master bug: --min-step is checked against the stop time)",
+                            num(h),
+                            num(t)
+                        );
+                    }
                     if let Err(e) = step_all(comps, order, &mut self.bus, t, t_next - t, false) {
                         return match e.ended_at {
                             Some(t_end) => self.ended(comps, &e, t_end),
                             None => Err(e.into()),
                         };
                     }
-                    let err = estimate(&terms, &before.real, &self.bus.real);
+                    let err = match estimate(&terms, &before.real, &self.bus.real) {
+                        Ok(err) => err,
+                        Err(i) => {
+                            let term = &terms[i];
+                            bail!(
+                                "--step auto: {} is {} after the step from t = {} s to {} s (it was {}); a non-finite value cannot be controlled by the step size",
+                                term.source,
+                                self.bus.real[term.slot],
+                                num(t),
+                                num(t_next),
+                                before.real[term.slot]
+                            );
+                        }
+                    };
                     if err <= tol {
+                        forced_run = 0;
                         break err;
                     }
                     if h <= min_step * (1.0 + 1e-9) {
@@ -477,6 +588,14 @@ impl Engine {
                             );
                         }
                         stats.forced += 1;
+                        forced_run += 1;
+                        if forced_run.is_multiple_of(FORCED_RUN_WARNING) {
+                            log::warn!(
+                                "--step auto: {forced_run} consecutive steps forced at --min-step {} s up to t = {} s (estimate {err:.3e}, tolerance {tol:e}): the coupling error does not fall with the step here; a larger --tolerance or a fixed --step may serve better",
+                                num(min_step),
+                                num(t_next)
+                            );
+                        }
                         break err;
                     }
                     let h_new = (h * factor(err, tol)).max(min_step);
@@ -499,15 +618,7 @@ impl Engine {
                 at_grid = h >= remaining;
                 let t_next = if at_grid { t_grid } else { t + h };
                 let used = t_next - t;
-                // A step shortened to land on the grid does not cap the next one's growth.
-                let basis = if rejected == 0 {
-                    used.max(h_ctrl)
-                } else {
-                    used
-                };
-                h_ctrl = (used * factor(err, tol))
-                    .min(basis * MAX_FACTOR)
-                    .clamp(min_step, max_step);
+                h_ctrl = proposal(used, h_ctrl, err, tol, rejected > 0).clamp(min_step, max_step);
                 stats.accepted += 1;
                 stats.h_min = stats.h_min.min(used);
                 stats.h_max = stats.h_max.max(used);
@@ -620,12 +731,52 @@ mod tests {
     }
 
     #[test]
-    fn nan_estimate_is_never_small() {
-        let t = [Term {
-            slot: 0,
-            weight: 1.0,
-        }];
-        assert_eq!(estimate(&t, &[0.0], &[f64::NAN]), f64::INFINITY);
-        assert_eq!(estimate(&t, &[1.0], &[0.5]), 0.5);
+    fn a_sliver_landing_on_an_output_point_does_not_cap_the_growth() {
+        // The controller proposed 2 ms; the step was cut to 10 us to land on an output point
+        // with an estimate of a thousandth of the tolerance: the next proposal grows from the
+        // 2 ms (to 4 ms), not from the sliver (which would give 20 us).
+        assert_eq!(proposal(1e-5, 2e-3, 1e-6, 1e-3, false), 4e-3);
+        assert_eq!(proposal(1e-5, 2e-3, 0.0, 1e-3, false), 4e-3);
+        // An estimate at the tolerance after a sliver: 0.9 times the sliver, not more.
+        assert!((proposal(1e-5, 2e-3, 1e-3, 1e-3, false) - 0.9e-5).abs() < 1e-18);
+        // A full step: growth from itself, at most twice.
+        assert_eq!(proposal(2e-3, 2e-3, 1e-6, 1e-3, false), 4e-3);
+        assert!((proposal(2e-3, 2e-3, 0.9e-3, 1e-3, false) - 2e-3).abs() < 1e-15);
+        // Shrinking at most to a fifth.
+        assert!((proposal(2e-3, 2e-3, 1.0, 1e-3, false) - 4e-4).abs() < 1e-15);
+    }
+
+    #[test]
+    fn no_growth_right_after_a_rejection() {
+        // The step was accepted after a retry: the next is no longer, however small the
+        // estimate, but it may still shrink.
+        assert_eq!(proposal(1e-3, 1e-3, 1e-6, 1e-3, true), 1e-3);
+        assert_eq!(proposal(1e-3, 1e-3, 0.0, 1e-3, true), 1e-3);
+        assert!((proposal(1e-3, 1e-3, 0.9e-3, 1e-3, true) - 1e-3).abs() < 1e-15);
+        assert!((proposal(1e-3, 1e-3, 1.8e-3, 1e-3, true) - 0.5e-3).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_non_finite_value_is_no_estimate() {
+        let t = [
+            Term {
+                slot: 0,
+                weight: 1.0,
+                source: "a".into(),
+            },
+            Term {
+                slot: 1,
+                weight: 2.0,
+                source: "b".into(),
+            },
+        ];
+        assert_eq!(estimate(&t, &[1.0, 0.0], &[0.5, 0.5]), Ok(1.0));
+        assert_eq!(estimate(&t, &[0.0, 0.0], &[0.0, f64::NAN]), Err(1));
+        assert_eq!(estimate(&t, &[0.0, 0.0], &[f64::INFINITY, 0.0]), Err(0));
+        // An overflowing difference of finite values is a large estimate, not an error.
+        assert_eq!(
+            estimate(&t, &[-f64::MAX, 0.0], &[f64::MAX, 0.0]),
+            Ok(f64::INFINITY)
+        );
     }
 }

@@ -406,6 +406,8 @@ pub struct Engine {
     bus: Bus,
     order: Order,
     start: f64,
+    /// The stop time asked for, s (the run ends at the last grid point not after it).
+    stop: f64,
     step: f64,
     steps: u64,
     output_every: u64,
@@ -424,20 +426,26 @@ pub struct Engine {
 }
 
 impl Engine {
+    /// Warns when the stop time is off the grid of `grid` (what the grid's interval is to the
+    /// user: the step, or under `--step auto` the output interval).
+    fn warn_stop_off_grid(&self, grid: &str) {
+        let end = self.start + self.steps as f64 * self.step;
+        if !isclose(end, self.stop) {
+            log::warn!(
+                "--stop {} s is not a multiple of the {grid} {} s from {} s: the run ends at {} s",
+                num(self.stop),
+                num(self.step),
+                num(self.start),
+                num(end)
+            );
+        }
+    }
+
     /// Instantiates and initializes every component; records the row at the start time.
     pub fn initialize(setup: Setup) -> Result<Engine> {
         let (steps, output_every) =
             step_plan(setup.start, setup.stop, setup.step, setup.output_interval)?;
         let end = setup.start + steps as f64 * setup.step;
-        if !isclose(end, setup.stop) {
-            log::warn!(
-                "--stop {} s is not a multiple of the step {} s from {} s: the run ends at {} s",
-                num(setup.stop),
-                num(setup.step),
-                num(setup.start),
-                num(end)
-            );
-        }
         if steps % output_every != 0 {
             let last_row = setup.start + (steps - steps % output_every) as f64 * setup.step;
             log::warn!(
@@ -743,6 +751,7 @@ impl Engine {
             bus,
             order,
             start,
+            stop,
             step,
             steps,
             output_every,
@@ -814,6 +823,7 @@ impl Engine {
     /// ends the simulation (`fmi2Discard` with `fmi2Terminated`) ends the run there: a warning,
     /// the row at its last successful time, the summary up to it.
     pub fn run(mut self) -> Result<Summary> {
+        self.warn_stop_off_grid("step");
         let result = self.run_steps();
         let sink = self.sink.take().expect("open sink");
         let written = sink.finish();

@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 use common::{build_cstepper, chain_ssd, p, railcosim, read_csv, Variant};
 use master::engine::autostep::{read_history, AutoStep};
 use master::engine::{Engine, Order};
+use master::strategy::{run_with, ForceDirection, Strategy, StrategyOptions};
 use master::system::{prepare, RunOptions};
 
 fn root() -> PathBuf {
@@ -107,6 +108,15 @@ fn the_controller_meets_the_tolerance_and_rolls_back() {
         // (0.3 nominal units), far above both tolerances, so the controller must roll back.
         let rejected = a["rejected"].as_u64().unwrap();
         assert!(rejected >= 1, "{a}");
+        // And later too, where the motion speeds up after a step that grew: not only the first
+        // step's descent from 10 ms.
+        let hist = std::fs::read_to_string(out.join("steps.csv")).unwrap();
+        let later: u64 = hist
+            .lines()
+            .skip(2)
+            .map(|l| l.rsplit(',').next().unwrap().parse::<u64>().unwrap())
+            .sum();
+        assert!(later >= 1, "no rejection after the first step");
         assert_eq!(a["forced"], 0, "{a}");
         // Every rejection is printed at --log-level debug.
         assert_eq!(
@@ -231,7 +241,105 @@ fn jacobi_is_controlled_too() {
         &["--step", "auto", "--tolerance", "1e-3", "--order", "jacobi"],
     );
     assert!(summary["autostep"]["error_peak"].as_f64().unwrap() <= 1e-3);
-    assert!(error_against(&h, &rows, &reference) < 2e-3);
+    // As under Gauss-Seidel (above) no coupling input moves more than tol x its 0.1 m nominal
+    // = 1e-4 m in a step, but Jacobi holds both inputs from the start of the step, so the
+    // lags add rather than cancel: the positions' error stays of the order of a few per-step
+    // bounds (measured 6.0e-4 m over 1 s; asserted within eight).
+    let e = error_against(&h, &rows, &reference);
+    assert!(e < 8.0 * 1e-3 * 0.1, "{e}");
+}
+
+#[test]
+fn step_bounds_that_leave_no_step_are_refused_naming_the_bound() {
+    let dir = tempfile::tempdir().unwrap();
+    let sys = system();
+    let out = dir.path().join("out");
+    let refused = |args: &[&str]| {
+        let mut all = vec![
+            "run",
+            p(&sys),
+            "--stop",
+            "0.1",
+            "--step",
+            "auto",
+            "--out",
+            p(&out),
+        ];
+        all.extend_from_slice(args);
+        let (ok, _, err) = railcosim(&all);
+        assert!(!ok, "{args:?} accepted");
+        err
+    };
+    // The output interval (10 ms) bounds the step, whatever --max-step says.
+    for args in [
+        &["--max-step", "0.05", "--min-step", "0.02"][..],
+        &["--min-step", "0.02"][..],
+    ] {
+        let err = refused(args);
+        assert!(
+            err.contains("--min-step 0.02 s is above the output interval 0.01 s"),
+            "{args:?}: {err}"
+        );
+    }
+    let err = refused(&["--max-step", "0.004", "--min-step", "0.005"]);
+    assert!(
+        err.contains("--max-step 0.004 s is below --min-step 0.005 s"),
+        "{err}"
+    );
+    // A step that rounds away next to the time.
+    let err = refused(&["--min-step", "1e-15"]);
+    assert!(err.contains("--min-step 1e-15 s: too small"), "{err}");
+}
+
+#[test]
+fn a_max_step_above_the_output_interval_is_reduced_with_a_warning() {
+    // And a stop time off the output grid is reported against the output interval, not a
+    // step: under --step auto there is no fixed one.
+    let dir = tempfile::tempdir().unwrap();
+    let (_, rows, summary, err) = run(
+        &dir.path().join("o"),
+        "0.055",
+        &["--step", "auto", "--max-step", "0.05"],
+    );
+    assert!(
+        err.contains("--max-step 0.05 s is above the output interval 0.01 s"),
+        "{err}"
+    );
+    assert_eq!(summary["autostep"]["max_step"], 0.01);
+    assert!(
+        err.contains(
+            "--stop 0.055 s is not a multiple of the output interval 0.01 s from 0 s: the run ends at 0.05 s"
+        ),
+        "{err}"
+    );
+    assert_eq!(rows.len(), 6);
+}
+
+#[test]
+fn a_non_finite_output_is_an_error_naming_it() {
+    // A starts at 1e308 m: B's coupling force, 400 N/m times that, overflows, and B's position
+    // is NaN after the first step, which no step size mends (it used to be forced at
+    // --min-step to the end, an estimate of infinity every step).
+    let dir = tempfile::tempdir().unwrap();
+    let sys = system();
+    let out = dir.path().join("out");
+    let (ok, _, err) = railcosim(&[
+        "run",
+        p(&sys),
+        "--stop",
+        "0.1",
+        "--step",
+        "auto",
+        "--start",
+        "A.x0=1e308",
+        "--out",
+        p(&out),
+    ]);
+    assert!(!ok);
+    assert!(
+        err.contains("FMU \"B\" (Oscillator.fmu) output \"x\" is NaN after the step from t = 0 s"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -255,6 +363,28 @@ fn an_fmu_without_fmu_state_is_refused_by_name() {
     assert!(!ok);
     assert!(
         err.contains("FMU \"A\" (CStepper.fmu) does not declare canGetAndSetFMUstate"),
+        "{err}"
+    );
+    // FMU state alone is not enough: the step varies.
+    let dir2 = tempfile::tempdir().unwrap();
+    build_cstepper(dir2.path(), Variant::StateWithoutVariableStep);
+    let ssd2 = dir2.path().join("chain.ssd");
+    std::fs::write(&ssd2, chain_ssd("CStepper.fmu", 1.0, 3.0)).unwrap();
+    let (ok, _, err) = railcosim(&[
+        "run",
+        p(&ssd2),
+        "--stop",
+        "1",
+        "--step",
+        "auto",
+        "--out",
+        p(&out),
+    ]);
+    assert!(!ok);
+    assert!(
+        err.contains(
+            "FMU \"A\" (CStepper.fmu) does not declare canHandleVariableCommunicationStepSize in"
+        ),
         "{err}"
     );
     // The error control's options belong to --step auto.
@@ -288,4 +418,67 @@ fn an_fmu_without_fmu_state_is_refused_by_name() {
         !ok && err.contains("neither a number of seconds nor auto"),
         "{err}"
     );
+}
+
+/// Where `TrainLTD.fmu` and `WagonGroup.fmu` are (`FMU_DIR`, else target/fmu).
+fn fmu_dir() -> PathBuf {
+    let d = std::env::var_os("FMU_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root().join("target/fmu"));
+    for f in ["TrainLTD.fmu", "WagonGroup.fmu"] {
+        assert!(
+            d.join(f).is_file(),
+            "{} is missing: pack the FMUs first (`cargo run --release -p tools -- package`; tools/test does)",
+            d.join(f).display()
+        );
+    }
+    d
+}
+
+#[test]
+fn rollback_leaves_no_trace_in_train_ltd_and_wagon_group() {
+    // As rollback_leaves_no_trace, on strategy d: TrainLTD's and WagonGroup's FMU states
+    // restore everything a rejected step changed, including WagonGroup's end-of-step
+    // evaluation that the next step reuses (re-done on restore). 0.4 s at a tolerance of 1e-5,
+    // where the boundary forces move from the first steps on (the notch schedule starts at
+    // t = 0), so that steps are rejected after the first.
+    let fmus = fmu_dir();
+    let dir = tempfile::tempdir().unwrap();
+    fn options<'a>(out: &'a Path, fmus: &'a Path) -> StrategyOptions<'a> {
+        StrategyOptions {
+            strategy: Strategy::D,
+            out_dir: out,
+            stop: 0.4,
+            step: 0.01,
+            force_direction: ForceDirection::Tangential,
+            order: Order::GaussSeidel,
+            fmu_dir: fmus,
+            debug_logging: false,
+            progress: false,
+            progress_clock: None,
+        }
+    }
+    let out = dir.path().join("auto");
+    let s = run_with(&options(&out, &fmus), Some(&AutoStep::new(1e-5))).unwrap();
+    let hist = std::fs::read_to_string(out.join("steps.csv")).unwrap();
+    let later: u64 = hist
+        .lines()
+        .skip(2)
+        .map(|l| l.rsplit(',').next().unwrap().parse::<u64>().unwrap())
+        .sum();
+    assert!(later >= 1, "no rejection after the first step: {s:?}");
+    let ends = read_history(&out.join("steps.csv")).unwrap();
+    let replay = dir.path().join("replay");
+    let r = run_with(
+        &options(&replay, &fmus),
+        Some(&AutoStep {
+            replay: Some(ends.clone()),
+            ..AutoStep::new(1e-5)
+        }),
+    )
+    .unwrap();
+    assert_eq!(r.steps as usize, ends.len());
+    let a = std::fs::read(out.join("results.csv")).unwrap();
+    let b = std::fs::read(replay.join("results.csv")).unwrap();
+    assert!(a == b, "results.csv differ");
 }

@@ -39,6 +39,9 @@ pub enum Variant {
     MissingDoStep,
     /// modelDescription.xml announces another GUID than the library expects.
     WrongGuid,
+    /// modelDescription.xml declares canGetAndSetFMUstate but not
+    /// canHandleVariableCommunicationStepSize (the library is the good one).
+    StateWithoutVariableStep,
 }
 
 /// Builds `CStepper.fmu` into `dir` and returns its path.
@@ -63,6 +66,12 @@ pub fn build_cstepper(dir: &Path, variant: Variant) -> PathBuf {
     let mut md = std::fs::read_to_string(cfmu_dir().join("modelDescription.xml")).unwrap();
     if variant == Variant::WrongGuid {
         md = md.replace("cstepper0001", "cstepper9999");
+    }
+    if variant == Variant::StateWithoutVariableStep {
+        md = md.replace(
+            "canHandleVariableCommunicationStepSize=\"true\"",
+            "canGetAndSetFMUstate=\"true\"",
+        );
     }
     let fmu = dir.join("CStepper.fmu");
     let mut zip = zip::ZipWriter::new(std::fs::File::create(&fmu).unwrap());
