@@ -51,8 +51,6 @@ def runs(fmu_dir, railcosim, tmp_path_factory):
 
 
 def differences(r, ref):
-    n = min(len(r["time"]), len(ref["time"]))
-    assert n == len(ref["time"]), "the same 10 ms rows"
     dv = np.max(np.abs(r[SPEED] - ref[SPEED]))
     peak = max(np.max(np.abs(ref[f])) for f in FORCES)
     df = max(np.max(np.abs(r[f] - ref[f])) for f in FORCES) / peak
@@ -60,7 +58,20 @@ def differences(r, ref):
     return dv, df, dyq
 
 
-@pytest.mark.xfail(strict=True, reason="issue 16's target not reached: the estimate lets steps of "
+def test_every_run_has_the_same_10_ms_rows(runs):
+    # Outside the expected failure below, which must fail on the accuracy comparison only.
+    ref = runs["fine"][1]
+    for name in ("fixed", "auto"):
+        r = runs[name][1]
+        # The same 10 ms points, each run's time reached by its own sums of steps.
+        assert r["time"].shape == ref["time"].shape, name
+        assert np.allclose(r["time"], ref["time"], rtol=0, atol=1e-9), name
+        for n in (SPEED, *FORCES, *PEAKS):
+            assert r[n].shape == ref[n].shape and np.all(np.isfinite(r[n])), (name, n)
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError,
+                   reason="issue 16's target not reached: the estimate lets steps of "
                    "several ms through where the coupling error builds up (docs/master.md)")
 def test_auto_is_no_further_from_0_025_ms_than_0_1_ms_is(runs):
     ref = runs["fine"][1]
