@@ -14,6 +14,7 @@
 //! * [`strategy`]: `railcosim strategy a|b|c|d`, the four strategies on the reference scenario.
 //! * [`study`]: `railcosim study`, the seed study's comparison (runs, summary), with
 //!   [`report`] (`report.md`, the columns it reads) and [`plot`] (the PNG plots).
+//! * [`progress`]: the simulated time of the run under way, for a progress display.
 //! * [`input`], [`output`], [`value`], [`info`]: CSV inputs, CSV/JSON outputs, typed values,
 //!   the `info` report.
 
@@ -25,6 +26,7 @@ pub mod info;
 pub mod input;
 pub mod output;
 pub mod plot;
+pub mod progress;
 pub mod railway;
 pub mod report;
 pub mod ssp;

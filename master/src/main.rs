@@ -233,17 +233,13 @@ enum Command {
         /// Comma-separated strategies, run in this order.
         #[arg(long, value_enum, value_delimiter = ',', default_value = "a,b,c,d")]
         strategies: Vec<StrategyArg>,
-        /// Comma-separated communication steps of strategy d, s.
-        #[arg(
-            long,
-            value_delimiter = ',',
-            allow_negative_numbers = true,
-            default_value = "1e-3,1e-4,2.5e-5"
-        )]
-        steps: Vec<f64>,
-        /// WagonGroup's boundary.force_direction for a and d (both: each once per direction).
-        #[arg(long, value_enum, default_value = "tangential")]
-        force_direction: StudyDirectionArg,
+        /// Comma-separated communication steps of strategy d, s [default: 1e-3,1e-4,2.5e-5].
+        #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+        steps: Option<Vec<f64>>,
+        /// WagonGroup's boundary.force_direction for a and d (both: each once per direction)
+        /// [default: tangential].
+        #[arg(long, value_enum)]
+        force_direction: Option<StudyDirectionArg>,
         /// Folder with TrainLTD.fmu and WagonGroup.fmu (and strategy_d.ssp, used by d if present).
         #[arg(long, default_value = "target/fmu")]
         fmu_dir: PathBuf,
@@ -553,12 +549,16 @@ fn run(cli: Cli) -> Result<()> {
             fmu_dir,
         } => {
             let strategies: Vec<Strategy> = strategies.into_iter().map(Strategy::from).collect();
+            let (steps_given, direction_given) = (steps.is_some(), force_direction.is_some());
+            let steps = steps.unwrap_or_else(|| master::study::DEFAULT_STEPS.to_vec());
             let runs = master::study::run(&StudyOptions {
                 out_dir: &out,
                 stop,
                 strategies: &strategies,
                 steps: &steps,
-                directions: match force_direction {
+                steps_given,
+                direction_given,
+                directions: match force_direction.unwrap_or(StudyDirectionArg::Tangential) {
                     StudyDirectionArg::Tangential => Directions::Tangential,
                     StudyDirectionArg::CouplerLine => Directions::CouplerLine,
                     StudyDirectionArg::Both => Directions::Both,

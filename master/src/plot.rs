@@ -35,6 +35,18 @@ const COLORS: [RGBColor; 8] = [
 const WIDTH: u32 = 1200;
 const PANEL_HEIGHT: u32 = 500;
 
+/// Pixels: the legend's column at the right of each panel, outside the plotting area, so that
+/// it hides no data.
+const LEGEND_WIDTH: u32 = 300;
+
+/// The line width of run `i` of `n`, px: 4 for the first down to 1 for the last, so that where
+/// the runs overlap the later (finer-step) ones, drawn on top and thinner, leave the earlier
+/// ones visible beside them.
+fn run_width(i: usize, n: usize) -> u32 {
+    let n = n.max(1);
+    1 + (3 * (n - 1 - i.min(n - 1)) / (n - 1).max(1)) as u32
+}
+
 /// The margin around a curve's window in the Y/Q panels, as a fraction of its length.
 const CURVE_MARGIN: f64 = 0.1;
 
@@ -56,8 +68,15 @@ struct Panel {
     y_lines: Vec<(f64, String)>,
 }
 
-/// Draws every plot into `dir`; returns (title, file name) of each, for the report.
-pub fn draw_all(dir: &Path, runs: &[StudyRun]) -> Result<Vec<(String, String)>> {
+/// Draws every plot into `dir`; returns (title, file name) of each plot written, for the
+/// report, and the error that stopped the rest, if one did (the plots before it are kept).
+pub fn draw_all(dir: &Path, runs: &[StudyRun]) -> (Vec<(String, String)>, Option<anyhow::Error>) {
+    let mut written = Vec::new();
+    let error = draw_each(dir, runs, &mut written).err();
+    (written, error)
+}
+
+fn draw_each(dir: &Path, runs: &[StudyRun], written: &mut Vec<(String, String)>) -> Result<()> {
     let done: Vec<(&str, &Series)> = runs
         .iter()
         .filter_map(|r| {
@@ -68,11 +87,10 @@ pub fn draw_all(dir: &Path, runs: &[StudyRun]) -> Result<Vec<(String, String)>> 
         })
         .collect();
     if done.is_empty() {
-        return Ok(vec![]);
+        return Ok(());
     }
     register_font()?;
     let seed = SeedStudy::load()?;
-    let mut written = Vec::new();
     let mut draw = |title: &str, file: &str, panels: Vec<Panel>| -> Result<()> {
         let path = dir.join(file);
         draw_panels(&path, &panels).with_context(|| format!("drawing {}", path.display()))?;
@@ -92,7 +110,7 @@ pub fn draw_all(dir: &Path, runs: &[StudyRun]) -> Result<Vec<(String, String)>> 
             .map(|(i, (label, s))| Line {
                 label: label.to_string(),
                 color: color(i),
-                width: 2,
+                width: run_width(i, done.len()),
                 points: s
                     .front_s
                     .iter()
@@ -140,7 +158,7 @@ pub fn draw_all(dir: &Path, runs: &[StudyRun]) -> Result<Vec<(String, String)>> 
             .map(|(i, (label, s))| Line {
                 label: label.to_string(),
                 color: color(i),
-                width: 1,
+                width: run_width(i, done.len()),
                 points: s
                     .time
                     .iter()
@@ -156,7 +174,7 @@ pub fn draw_all(dir: &Path, runs: &[StudyRun]) -> Result<Vec<(String, String)>> 
         "boundary_forces.png",
         vec![force_panel(true), force_panel(false)],
     )?;
-    Ok(written)
+    Ok(())
 }
 
 /// The Y/Q panels of wagon `k`: one per curve (the union of the runs' windows, in position),
@@ -197,7 +215,7 @@ fn yq_panels(k: u32, done: &[(&str, &Series)], limit: &(f64, String)) -> Result<
                 lines.push(Line {
                     label: format!("{label}, {side} wheel"),
                     color: c,
-                    width: 2,
+                    width: run_width(i, done.len()),
                     points: w.s.iter().copied().zip(ys.iter().copied()).collect(),
                 });
             }
@@ -223,7 +241,7 @@ fn yq_panels(k: u32, done: &[(&str, &Series)], limit: &(f64, String)) -> Result<
             lines.push(Line {
                 label: label.to_string(),
                 color: color(i),
-                width: 2,
+                width: run_width(i, done.len()),
                 points: w
                     .s
                     .iter()
@@ -299,7 +317,9 @@ fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, p: &Panel) -> Result
             .flat_map(|l| l.points.iter().map(|q| q.1))
             .chain(p.y_lines.iter().map(|l| l.0)),
     );
-    let mut chart = ChartBuilder::on(area)
+    let (width, _) = area.dim_in_pixel();
+    let (plot_area, legend_area) = area.split_horizontally(width.saturating_sub(LEGEND_WIDTH));
+    let mut chart = ChartBuilder::on(&plot_area)
         .caption(&p.caption, ("sans-serif", 22))
         .margin(15)
         .x_label_area_size(45)
@@ -313,35 +333,108 @@ fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, p: &Panel) -> Result
         .axis_desc_style(("sans-serif", 17))
         .draw()?;
     for l in &p.lines {
-        let color = l.color;
-        chart
-            .draw_series(LineSeries::new(
-                l.points.iter().copied(),
-                color.stroke_width(l.width),
-            ))?
-            .label(l.label.as_str())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
+        chart.draw_series(LineSeries::new(
+            l.points.iter().copied(),
+            l.color.stroke_width(l.width),
+        ))?;
     }
-    for (y, label) in &p.y_lines {
-        let grey = RGBColor(90, 90, 90);
-        chart
-            .draw_series(DashedLineSeries::new(
-                [(x0, *y), (x1, *y)],
-                8,
-                6,
-                grey.stroke_width(1),
-            ))?
-            .label(label.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey));
+    let grey = RGBColor(90, 90, 90);
+    for (y, _) in &p.y_lines {
+        chart.draw_series(DashedLineSeries::new(
+            [(x0, *y), (x1, *y)],
+            8,
+            6,
+            grey.stroke_width(1),
+        ))?;
     }
-    chart
-        .configure_series_labels()
-        .label_font(("sans-serif", 15))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()?;
+    // The legend in its own column: a sample of each line (its width; the limits dashed).
+    let font = ("sans-serif", 15).into_font().color(&BLACK);
+    let row = 22;
+    let top = 50;
+    for (j, l) in p.lines.iter().enumerate() {
+        let y = top + row * j as i32;
+        legend_area.draw(&PathElement::new(
+            vec![(10, y), (40, y)],
+            l.color.stroke_width(l.width),
+        ))?;
+        legend_area.draw(&Text::new(l.label.as_str(), (48, y - 8), font.clone()))?;
+    }
+    for (j, (_, label)) in p.y_lines.iter().enumerate() {
+        let y = top + row * (p.lines.len() + j) as i32;
+        for x in [10, 24] {
+            legend_area.draw(&PathElement::new(vec![(x, y), (x + 8, y)], grey))?;
+        }
+        legend_area.draw(&Text::new(label.as_str(), (48, y - 8), font.clone()))?;
+    }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::tests::made_up;
+    use crate::strategy::Strategy;
+
+    #[test]
+    fn the_legend_hides_no_data_and_later_runs_are_thinner() {
+        // A line through the plotting area's upper right corner, where a legend inside the
+        // plot would sit: its colour must show there.
+        let color = RGBColor(214, 39, 40);
+        let panel = Panel {
+            caption: "test".into(),
+            x_desc: "x".into(),
+            y_desc: "y".into(),
+            lines: vec![Line {
+                label: "a run with a long label".into(),
+                color,
+                width: 3,
+                points: (0..=100).map(|i| (i as f64, i as f64)).collect(),
+            }],
+            y_lines: vec![(50.0, "limit".into())],
+        };
+        let (w, h) = (WIDTH, PANEL_HEIGHT);
+        let mut buf = vec![255u8; (w * h * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+            register_font().unwrap();
+            draw_panel(&root, &panel).unwrap();
+            root.present().unwrap();
+        }
+        let is_line = |x: u32, y: u32| {
+            let k = ((y * w + x) * 3) as usize;
+            buf[k..k + 3] == [color.0, color.1, color.2]
+        };
+        let plot_right = w - LEGEND_WIDTH;
+        // The upper right eighth of the plotting area (inside its margins).
+        let corner = (plot_right - 200..plot_right - 20)
+            .flat_map(|x| (45..130).map(move |y| (x, y)))
+            .filter(|&(x, y)| is_line(x, y))
+            .count();
+        assert!(
+            corner > 100,
+            "the line is hidden in the upper right corner: {corner} px"
+        );
+        // The legend's sample, right of the plotting area.
+        assert!((plot_right..w).any(|x| (0..h).any(|y| is_line(x, y))));
+
+        assert_eq!(
+            (0..6).map(|i| run_width(i, 6)).collect::<Vec<_>>(),
+            [4, 3, 2, 2, 1, 1]
+        );
+        assert_eq!(run_width(0, 1), 1);
+    }
+
+    #[test]
+    fn the_plots_written_before_a_failure_are_returned() {
+        let dir = tempfile::tempdir().unwrap();
+        // A folder where the second plot should go: it cannot be written.
+        std::fs::create_dir(dir.path().join("yq_wagon120.png")).unwrap();
+        let runs = [made_up("b", Strategy::B, 1e-3, 0.0, 0.0, [0.5, 0.45])];
+        let (written, error) = draw_all(dir.path(), &runs);
+        let files: Vec<&str> = written.iter().map(|(_, f)| f.as_str()).collect();
+        assert_eq!(files, ["speed_wagon120.png"]);
+        assert!(dir.path().join("speed_wagon120.png").is_file());
+        let e = format!("{:#}", error.unwrap());
+        assert!(e.contains("yq_wagon120.png"), "{e}");
+    }
 }

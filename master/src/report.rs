@@ -13,7 +13,7 @@ use std::path::Path;
 use anyhow::{anyhow, Context as _, Result};
 
 use crate::output::{num, Summary};
-use crate::strategy::Strategy;
+use crate::strategy::{ForceDirection, Strategy};
 use crate::study::StudyRun;
 
 /// The seed study's figures (Tables 1 and 2, the limits), with their source.
@@ -51,10 +51,29 @@ pub struct SeedCost {
     pub strategy: String,
     /// Communication step, s (d only).
     pub step: Option<f64>,
-    pub cpu_s: f64,
-    pub wall_s: f64,
-    /// As printed.
-    pub rt_factor: f64,
+    /// CPU and wall-clock time, s, and the real-time factor, each as printed.
+    pub cpu_s: Printed,
+    pub wall_s: Printed,
+    pub rt_factor: Printed,
+}
+
+/// A figure as the seed printed it (a TOML string, so that `14517.0` stays `14517.0`), with
+/// its value.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+#[serde(try_from = "String")]
+pub struct Printed {
+    pub text: String,
+    pub value: f64,
+}
+
+impl TryFrom<String> for Printed {
+    type Error = String;
+    fn try_from(text: String) -> std::result::Result<Printed, String> {
+        match text.trim().parse::<f64>() {
+            Ok(value) if value.is_finite() => Ok(Printed { text, value }),
+            _ => Err(format!("{text:?} is not a number as printed")),
+        }
+    }
 }
 
 /// The derailment limits the report states.
@@ -102,6 +121,9 @@ impl SeedStudy {
 /// 118 (inside it).
 pub const PLOTTED_WAGONS: [u32; 2] = [120, 118];
 
+/// The group's wagons, from the front.
+pub const GROUP_WAGONS: [u32; 4] = [120, 119, 118, 117];
+
 /// One wagon's columns: its carbody position and its leading wheelset's curvature and wheels.
 #[derive(Debug, Clone, Default)]
 pub struct WagonSeries {
@@ -128,6 +150,9 @@ pub struct Series {
     pub rear_force: Vec<f64>,
     /// [`PLOTTED_WAGONS`], in that order.
     pub wagons: Vec<WagonSeries>,
+    /// Each of [`GROUP_WAGONS`] with its leading wheelset's curvature at the last row, 1/m:
+    /// nonzero when the run stopped inside a curve.
+    pub end_curvature: Vec<(u32, f64)>,
 }
 
 impl Series {
@@ -160,6 +185,9 @@ impl Series {
             names.push(format!("wagon[{k}].axle[1].left.YQ2m"));
             names.push(format!("wagon[{k}].axle[1].right.YQ2m"));
         }
+        for k in GROUP_WAGONS {
+            names.push(format!("wagon[{k}].axle[1].curvature"));
+        }
         let cols: Vec<usize> = names.iter().map(|n| col(n)).collect::<Result<_>>()?;
         let mut values: Vec<Vec<f64>> = vec![Vec::new(); cols.len()];
         for (i, rec) in rdr.records().enumerate() {
@@ -189,6 +217,10 @@ impl Series {
                 right: next(),
             })
             .collect();
+        let end_curvature = GROUP_WAGONS
+            .iter()
+            .map(|&k| (k, next().last().copied().unwrap_or(0.0)))
+            .collect();
         Ok(Series {
             time,
             front_s,
@@ -196,11 +228,19 @@ impl Series {
             front_force,
             rear_force,
             wagons,
+            end_curvature,
         })
     }
 
     pub fn wagon(&self, number: u32) -> Option<&WagonSeries> {
         self.wagons.iter().find(|w| w.number == number)
+    }
+
+    /// Whether wagon `number`'s leading wheelset was still in a curve at the last row.
+    pub fn ends_in_curve(&self, number: u32) -> bool {
+        self.end_curvature
+            .iter()
+            .any(|&(k, c)| k == number && c != 0.0)
     }
 }
 
@@ -325,9 +365,23 @@ pub fn reference(runs: &[StudyRun]) -> Option<usize> {
         .map(|(i, _)| i)
 }
 
-/// `x` with `d` decimals.
+/// `x` with `d` decimals; a value that rounds to zero is `0.000`, never `-0.000`.
 fn fix(x: f64, d: usize) -> String {
-    format!("{x:.d$}")
+    let s = format!("{x:.d$}");
+    match s.strip_prefix('-') {
+        Some(rest) if rest.bytes().all(|b| b == b'0' || b == b'.') => rest.to_string(),
+        _ => s,
+    }
+}
+
+/// `x` with `d` decimals and its sign (`+0.012`, `-0.004`, zero as `0.000`).
+fn signed(x: f64, d: usize) -> String {
+    let s = fix(x, d);
+    if s.starts_with('-') || s.bytes().all(|b| b == b'0' || b == b'.') {
+        s
+    } else {
+        format!("+{s}")
+    }
 }
 
 /// The wagon number in a `peak_yq` key (`wagon120` -> 120; any prefix before `wagon`).
@@ -365,6 +419,17 @@ fn peak_keys(done: &[(&StudyRun, &Summary, &Series)]) -> Vec<(String, String)> {
 
 fn peak(s: &Summary, wagon: &str, curve: &str) -> Option<f64> {
     s.peak_yq.as_ref()?.get(wagon)?.get(curve).copied()
+}
+
+/// Whether a run stopped with `wagon`'s leading wheelset still in `curve` (the last curve it
+/// entered): its peak is the peak so far, not the curve's.
+fn cut_off(s: &Summary, series: &Series, wagon: &str, curve: &str) -> bool {
+    let last = s
+        .peak_yq
+        .as_ref()
+        .and_then(|p| p.get(wagon))
+        .and_then(|cs| cs.keys().map(|c| curve_number(c)).max());
+    series.ends_in_curve(wagon_number(wagon)) && last == Some(curve_number(curve))
 }
 
 /// `report.md` of a study: `stop` the runs' stop time (s), `plots` the (title, file name) of
@@ -436,34 +501,42 @@ pub fn markdown(runs: &[StudyRun], stop: f64, plots: &[(String, String)]) -> Res
         writeln!(w)?;
     }
 
-    // Table 1.
+    // Table 1: every row of the seed's, each with this study's runs of that strategy beside it.
     writeln!(w, "## Table 1: bodies and DOF in the multibody model\n")?;
     writeln!(
         w,
-        "`bodies` and `dofs` as the runs' WagonGroup reported them, beside the seed's.\n"
+        "The seed's table in full; beside each row, this study's runs of that strategy with \
+         `bodies` and `dofs` as their WagonGroup reported them.\n"
     )?;
     writeln!(
         w,
-        "| run | strategy | bodies | DOF | seed: bodies | seed: DOF |\n| --- | --- | --- | --- | --- | --- |"
+        "| strategy | seed: model | seed: bodies | seed: DOF | run | bodies | DOF |\n| --- | --- | --- | --- | --- | --- | --- |"
     )?;
-    for (r, s, _) in &done {
-        let sm = seed.model(r.plan.strategy.as_str());
-        let opt = |x: Option<i64>| x.map(|v| v.to_string()).unwrap_or_else(|| "-".into());
-        writeln!(
-            w,
-            "| {} | {} | {} | {} | {} | {} |",
-            r.plan.label,
-            sm.map(|m| format!("{}: {}", r.plan.strategy.as_str(), m.name))
-                .unwrap_or_else(|| r.plan.strategy.as_str().to_string()),
-            opt(s.bodies),
-            opt(s.dofs),
-            opt(sm.map(|m| m.bodies)),
-            opt(sm.map(|m| m.dofs)),
-        )?;
+    let opt = |x: Option<i64>| x.map(|v| v.to_string()).unwrap_or_else(|| "-".into());
+    for m in &seed.table1 {
+        let mine: Vec<&StudyRun> = runs
+            .iter()
+            .filter(|r| r.plan.strategy.as_str() == m.strategy)
+            .collect();
+        let seed_cells = format!(
+            "| {} | {} | {} | {} |",
+            m.strategy, m.name, m.bodies, m.dofs
+        );
+        if mine.is_empty() {
+            writeln!(w, "{seed_cells} not run | | |")?;
+        }
+        for r in mine {
+            let (bodies, dofs) = match &r.outcome {
+                Ok((s, _)) => (opt(s.bodies), opt(s.dofs)),
+                Err(_) => ("failed".into(), "failed".into()),
+            };
+            writeln!(w, "{seed_cells} {} | {bodies} | {dofs} |", r.plan.label)?;
+        }
     }
     writeln!(w)?;
 
-    // Table 2.
+    // Table 2: every row of the seed's, the runs at its strategy and step beside it; the runs
+    // the seed has no row for after them.
     writeln!(w, "## Table 2: cost\n")?;
     let threads = std::thread::available_parallelism()
         .map(|n| n.get().to_string())
@@ -474,8 +547,9 @@ pub fn markdown(runs: &[StudyRun], stop: f64, plots: &[(String, String)]) -> Res
          initialization apart, in `init s`), real-time factor = wall s / simulated s (the \
          seed's definition); a is the sum of its two runs (TrainLTD, then WagonGroup). This \
          machine: {threads} hardware threads, each run on one thread (Gauss-Seidel). The \
-         seed's figures are for its {} s trip on a {}; where its printed real-time factor \
-         differs from its wall-clock time over {} s, both are given (printed / computed). {}\n",
+         seed's figures (all its rows, as printed) are for its {} s trip on a {}, with the LTD \
+         forces applied tangentially; where its printed real-time factor differs from its \
+         wall-clock time over {} s, both are given (printed / computed). {}\n",
         num(seed.simulated_s),
         seed.machine,
         num(seed.simulated_s),
@@ -483,34 +557,69 @@ pub fn markdown(runs: &[StudyRun], stop: f64, plots: &[(String, String)]) -> Res
     )?;
     writeln!(
         w,
-        "| run | simulated s | init s | CPU s | wall s | RT factor | seed: CPU s | seed: wall s | seed: RT factor |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+        "| seed: strategy | seed: step s | seed: CPU s | seed: wall s | seed: RT factor | run | simulated s | init s | CPU s | wall s | RT factor |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
     )?;
-    for (r, s, _) in &done {
-        let sc = seed.cost(r.plan.strategy.as_str(), r.plan.step);
-        let (cpu, wall, rt) = match sc {
-            Some(c) => {
-                let computed = c.wall_s / seed.simulated_s;
-                let rt = if (computed - c.rt_factor).abs() >= 0.005 {
-                    format!("{} / {}", fix(c.rt_factor, 2), fix(computed, 2))
-                } else {
-                    fix(c.rt_factor, 2)
-                };
-                (fix(c.cpu_s, 2), fix(c.wall_s, 2), rt)
-            }
-            None => ("-".into(), "-".into(), "-".into()),
-        };
-        writeln!(
-            w,
-            "| {} | {} | {} | {} | {} | {} | {cpu} | {wall} | {rt} |",
+    let run_cells = |r: &StudyRun| match &r.outcome {
+        Ok((s, _)) => format!(
+            "{} | {} | {} | {} | {} | {} |",
             r.plan.label,
             num(s.simulated_s),
             fix(s.init_s, 1),
             fix(s.cpu_s, 1),
             fix(s.wall_s, 1),
             s.rt_factor.map(|x| fix(x, 3)).unwrap_or_else(|| "-".into()),
-        )?;
+        ),
+        Err(_) => format!("{} | failed | | | | |", r.plan.label),
+    };
+    // The seed ran a and d tangentially only: a coupler_line run has no seed figure.
+    let seed_row_of = |r: &StudyRun| -> Option<usize> {
+        let tangential_only = matches!(r.plan.strategy, Strategy::A | Strategy::D);
+        if tangential_only && r.plan.force_direction != ForceDirection::Tangential {
+            return None;
+        }
+        let c = seed.cost(r.plan.strategy.as_str(), r.plan.step)?;
+        seed.table2.iter().position(|x| std::ptr::eq(x, c))
+    };
+    for (k, c) in seed.table2.iter().enumerate() {
+        let computed = c.wall_s.value / seed.simulated_s;
+        let rt = if (computed - c.rt_factor.value).abs() >= 0.005 {
+            format!("{} / {}", c.rt_factor.text, fix(computed, 2))
+        } else {
+            c.rt_factor.text.clone()
+        };
+        let strategy = if matches!(c.strategy.as_str(), "a" | "d") {
+            format!("{} (tangential)", c.strategy)
+        } else {
+            c.strategy.clone()
+        };
+        let seed_cells = format!(
+            "| {strategy} | {} | {} | {} | {rt} |",
+            c.step.map(num).unwrap_or_else(|| "-".into()),
+            c.cpu_s.text,
+            c.wall_s.text,
+        );
+        let mine: Vec<&StudyRun> = runs.iter().filter(|r| seed_row_of(r) == Some(k)).collect();
+        if mine.is_empty() {
+            writeln!(w, "{seed_cells} not run | | | | | |")?;
+        }
+        for r in mine {
+            writeln!(w, "{seed_cells} {}", run_cells(r))?;
+        }
+    }
+    for r in runs.iter().filter(|r| seed_row_of(r).is_none()) {
+        writeln!(w, "| - | - | - | - | - | {}", run_cells(r))?;
     }
     writeln!(w)?;
+    if runs
+        .iter()
+        .any(|r| seed_row_of(r).is_none() && r.plan.force_direction == ForceDirection::CouplerLine)
+    {
+        writeln!(
+            w,
+            "The coupler_line runs have no seed figures beside them: the seed applied the LTD \
+             forces tangentially only.\n"
+        )?;
+    }
 
     // Peak Y/Q.
     let keys = peak_keys(&done);
@@ -544,9 +653,23 @@ pub fn markdown(runs: &[StudyRun], stop: f64, plots: &[(String, String)]) -> Res
     if keys.is_empty() {
         writeln!(w, "No wagon entered a curve within {} s.\n", num(stop))?;
     } else {
-        peak_table(w, &done, &keys, &radius, |s, wg, c| {
-            peak(s, wg, c).map(|p| fix(p, 3))
+        let mut any_cut = false;
+        peak_table(w, &done, &keys, &radius, |s, series, wg, c| {
+            let p = peak(s, wg, c)?;
+            Some(if cut_off(s, series, wg, c) {
+                any_cut = true;
+                format!("{}*", fix(p, 3))
+            } else {
+                fix(p, 3)
+            })
         })?;
+        if any_cut {
+            writeln!(
+                w,
+                "\\* The run stopped with the wheelset still in the curve: the peak so far, not \
+                 the curve's.\n"
+            )?;
+        }
         let mut largest: Option<(f64, &str, &str, &str)> = None;
         for (r, s, _) in &done {
             for (wg, c) in &keys {
@@ -568,8 +691,10 @@ pub fn markdown(runs: &[StudyRun], stop: f64, plots: &[(String, String)]) -> Res
             };
             writeln!(
                 w,
-                "Largest peak: {} (run {run}, {wg}, {c}): {verdict}; {} % of the limit, {} % of Nadal's {}.\n",
+                "Largest peak: {} (run {run}, wagon {}, curve {}): {verdict}; {} % of the limit, {} % of Nadal's {}.\n",
                 fix(p, 3),
+                wagon_number(wg),
+                curve_number(c),
                 fix(100.0 * p / seed.limits.yq_limit, 0),
                 fix(100.0 * p / nadal, 0),
                 fix(nadal, 2)
@@ -658,11 +783,8 @@ pub fn markdown(runs: &[StudyRun], stop: f64, plots: &[(String, String)]) -> Res
                     .filter(|(r, _, _)| r.plan.label != ref_run.plan.label)
                     .copied()
                     .collect();
-                peak_table(w, &others, &keys, &radius, |s, wg, c| {
-                    Some(format!(
-                        "{:+.3}",
-                        peak(s, wg, c)? - peak(ref_summary, wg, c)?
-                    ))
+                peak_table(w, &others, &keys, &radius, |s, _, wg, c| {
+                    Some(signed(peak(s, wg, c)? - peak(ref_summary, wg, c)?, 3))
                 })?;
             }
         }
@@ -683,7 +805,7 @@ fn peak_table(
     done: &[(&StudyRun, &Summary, &Series)],
     keys: &[(String, String)],
     radius: &BTreeMap<u32, f64>,
-    cell: impl Fn(&Summary, &str, &str) -> Option<String>,
+    mut cell: impl FnMut(&Summary, &Series, &str, &str) -> Option<String>,
 ) -> Result<()> {
     write!(w, "| wagon | curve |")?;
     for (r, _, _) in done {
@@ -701,8 +823,12 @@ fn peak_table(
             .map(|r| format!(" (R {} m)", fix(*r, 0)))
             .unwrap_or_default();
         write!(w, "| {} | {c}{r} |", wagon_number(wg))?;
-        for (_, s, _) in done {
-            write!(w, " {} |", cell(s, wg, c).unwrap_or_else(|| "-".into()))?;
+        for (_, s, series) in done {
+            write!(
+                w,
+                " {} |",
+                cell(s, series, wg, c).unwrap_or_else(|| "-".into())
+            )?;
         }
         writeln!(w)?;
     }
@@ -711,7 +837,7 @@ fn peak_table(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     #[test]
@@ -720,12 +846,40 @@ mod tests {
         // Nadal at 70 deg and mu 0.3: (2.7475 - 0.3) / (1 + 0.8243) = 1.3416.
         assert!((seed.nadal() - 1.3416).abs() < 1e-4, "{}", seed.nadal());
         let a = seed.cost("a", 0.001).unwrap();
-        assert_eq!(a.rt_factor, 0.45);
+        assert_eq!(a.rt_factor.value, 0.45);
         // The printed 0.45 against the wall clock over 260 s, 0.47: the report quotes both.
-        assert!((a.wall_s / seed.simulated_s - 0.4716).abs() < 1e-4);
-        assert_eq!(seed.cost("d", 1e-4).unwrap().wall_s, 13364.3);
+        assert!((a.wall_s.value / seed.simulated_s - 0.4716).abs() < 1e-4);
+        let d = seed.cost("d", 1e-4).unwrap();
+        assert_eq!(d.wall_s.value, 13364.3);
+        // As printed, not reformatted.
+        assert_eq!(d.wall_s.text, "13364.3");
+        assert_eq!(seed.cost("d", 1e-3).unwrap().wall_s.text, "14517.0");
+        assert_eq!(seed.cost("b", 1e-3).unwrap().wall_s.text, "869.80");
         assert!(seed.cost("d", 5e-4).is_none());
         assert_eq!(seed.model("b").unwrap().dofs, 487);
+    }
+
+    #[test]
+    fn nadals_friction_is_the_one_the_wagon_group_packs() {
+        // WagonGroup.fmu packs fmu-wagons/data/contact_material.toml (tools/src/package.rs).
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../fmu-wagons/data/contact_material.toml"
+        );
+        let text = std::fs::read_to_string(path).unwrap();
+        let table: toml::Table = toml::from_str(&text).unwrap();
+        let friction = table["friction"].as_float().unwrap();
+        assert_eq!(SeedStudy::load().unwrap().limits.nadal_mu, friction);
+    }
+
+    #[test]
+    fn no_negative_zero() {
+        assert_eq!(fix(-0.0001, 3), "0.000");
+        assert_eq!(fix(-0.0, 1), "0.0");
+        assert_eq!(fix(-0.0016, 3), "-0.002");
+        assert_eq!(signed(-0.0004, 3), "0.000");
+        assert_eq!(signed(0.012, 3), "+0.012");
+        assert_eq!(signed(-0.012, 3), "-0.012");
     }
 
     #[test]
@@ -751,7 +905,116 @@ mod tests {
             rear_force: time.iter().map(|&t| -f(t)).collect(),
             time,
             wagons: vec![],
+            end_curvature: vec![],
         }
+    }
+
+    /// A made-up run: 0..=10 s at 1 s, wagons 120 and 118 through a curve ramping to 1/200 m
+    /// (rows 2..=8), `peak_yq` per wagon for curve 1.
+    pub(crate) fn made_up(
+        label: &str,
+        strategy: Strategy,
+        step: f64,
+        dv: f64,
+        df: f64,
+        peaks: [f64; 2],
+    ) -> StudyRun {
+        let time: Vec<f64> = (0..=10).map(f64::from).collect();
+        let mut series = series(time.clone(), |t| 18.0 + 0.1 * t + dv, |t| 2e5 * t + df);
+        let k = [
+            0.0, 0.0, 0.001, 0.003, 0.005, 0.005, 0.005, 0.003, 0.001, 0.0, 0.0,
+        ];
+        series.wagons = PLOTTED_WAGONS
+            .iter()
+            .map(|&number| WagonSeries {
+                number,
+                s: time.iter().map(|t| 20.0 * t).collect(),
+                curvature: k.to_vec(),
+                left: vec![0.1; 11],
+                right: vec![0.3; 11],
+            })
+            .collect();
+        series.end_curvature = GROUP_WAGONS.iter().map(|&w| (w, 0.0)).collect();
+        let mut peak_yq = BTreeMap::new();
+        for (w, p) in PLOTTED_WAGONS.iter().zip(peaks) {
+            peak_yq.insert(format!("wagon{w}"), BTreeMap::from([("curve1".into(), p)]));
+        }
+        let summary = Summary {
+            strategy: strategy.as_str().into(),
+            force_direction: Some("tangential".into()),
+            order: None,
+            step,
+            simulated_s: 10.0,
+            init_s: 1.0,
+            wall_s: 5.0,
+            cpu_s: 5.0,
+            rt_factor: Some(0.5),
+            steps: (10.0 / step) as u64,
+            bodies: Some(44),
+            dofs: Some(248),
+            peak_yq: Some(peak_yq),
+            autostep: None,
+        };
+        StudyRun {
+            plan: crate::study::PlannedRun {
+                label: label.into(),
+                strategy,
+                step,
+                force_direction: ForceDirection::Tangential,
+            },
+            dir: label.into(),
+            outcome: Ok((summary, series)),
+        }
+    }
+
+    #[test]
+    fn the_report_gives_the_seed_tables_the_peaks_and_the_differences_from_b() {
+        let mut runs = vec![
+            made_up("a", Strategy::A, 1e-3, 0.002, 4000.0, [0.512, 0.401]),
+            made_up("b", Strategy::B, 1e-3, 0.0, 0.0, [0.5, 0.45]),
+            made_up("d-0.001", Strategy::D, 1e-3, -0.01, -2000.0, [0.49, 0.47]),
+        ];
+        let m = markdown(&runs, 10.0, &[]).unwrap();
+        // Peaks: wagon 120 first, the curve's radius from the curvature, a column per run.
+        assert!(
+            m.contains("| 120 | curve1 (R 200 m) | 0.512 | 0.500 | 0.490 |"),
+            "{m}"
+        );
+        assert!(m.contains("| 118 | curve1 (R 200 m) | 0.401 | 0.450 | 0.470 |"));
+        assert!(
+            m.contains("Largest peak: 0.512 (run a, wagon 120, curve 1)"),
+            "{m}"
+        );
+        assert!(!m.contains('*'), "no curve cut off: {m}");
+        // The seed's printed factors against its wall clock over 260 s, b's alone.
+        assert!(m.contains("| 0.45 / 0.47 |") && m.contains("| 0.58 / 0.76 |"));
+        assert!(m.contains("| 869.80 | 3.35 |"), "{m}");
+        assert!(!m.contains("3.35 /"));
+        // Differences from b: speed 0.002 m/s, forces 4 kN of a 2000 kN peak (0.2 %), peaks
+        // 0.049 (wagon 118) at most.
+        assert!(m.contains("Against strategy b (run b)"));
+        assert!(
+            m.contains("| a | 0.0020 | 4.0 | 0.20 | 4.0 | 0.20 | 0.049 |"),
+            "{m}"
+        );
+        assert!(m.contains("| d-0.001 | 0.0100 | 2.0 | 0.10 | 2.0 | 0.10 | 0.020 |"));
+        // Every row of the seed's tables, run or not (c and d at 0.1 ms and 0.025 ms not run).
+        assert!(m.contains("| c | big masses"), "{m}");
+        assert!(m.contains("| 761.98 | 198.59 | 0.58 / 0.76 | not run |"));
+        assert!(m.contains("| 0.0001 | 36171.3 | 13364.3 | 51.40 | not run |"));
+        assert!(m.contains("| 14517.0 | 55.83 | d-0.001 | 10 |"), "{m}");
+
+        // d stopped with wagon 120 still in the curve: its peak is marked.
+        if let Ok((_, series)) = &mut runs[2].outcome {
+            series.end_curvature[0].1 = 0.004;
+        }
+        let m = markdown(&runs, 10.0, &[]).unwrap();
+        assert!(m.contains("| 0.512 | 0.500 | 0.490* |"), "{m}");
+        assert!(
+            m.contains("| 0.401 | 0.450 | 0.470 |"),
+            "118 left the curve: {m}"
+        );
+        assert!(m.contains("still in the curve"));
     }
 
     #[test]
@@ -799,6 +1062,9 @@ mod tests {
             ] {
                 names.push(format!("wagon[{k}].{f}"));
             }
+        }
+        for k in [119, 117] {
+            names.push(format!("wagon[{k}].axle[1].curvature"));
         }
         let header: Vec<String> = names.iter().map(|n| format!("\"{n}\"")).collect();
         let row = |t: f64| {

@@ -30,9 +30,9 @@ use crate::engine::{Columns, ComponentSpec, Engine, Order, Setup};
 use crate::fmu::Fmu;
 use crate::input::InputTable;
 use crate::output::Summary;
+use crate::progress::{Clock, Clocked};
 use crate::railway::RailwaySummary;
 use crate::ssp::{self, SystemDescription};
-use crate::study::{Clock, Clocked};
 use crate::system::{default_output_interval, prepare_system, RunOptions};
 use crate::value::{parse_value, Value};
 

@@ -15,22 +15,25 @@
 
 use std::io::IsTerminal as _;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context as _, Result};
-use model_description::{ModelDescription, VariableType};
+use model_description::VariableType;
 
-use crate::engine::{step_plan, Observer, Order};
+use crate::engine::{step_plan, Order};
 use crate::fmu::Fmu;
 use crate::output::{num, Summary};
+use crate::progress::Clock;
 use crate::report::Series;
 use crate::strategy::{self, ForceDirection, Strategy, StrategyOptions, TRAIN_FMU, WAGONS_FMU};
 use crate::system::default_output_interval;
 
 /// The communication step of a, b and c, s: the `strategy` command's default.
 pub const DEFAULT_STEP: f64 = 0.001;
+
+/// Strategy d's communication steps without `--steps`, s: the seed's three.
+pub const DEFAULT_STEPS: [f64; 3] = [1e-3, 1e-4, 2.5e-5];
 
 /// Which `boundary.force_direction` a and d run with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -62,7 +65,11 @@ pub struct StudyOptions<'a> {
     pub strategies: &'a [Strategy],
     /// Strategy d's communication steps, s.
     pub steps: &'a [f64],
+    /// Whether `--steps` was given (a warning when d is not run).
+    pub steps_given: bool,
     pub directions: Directions,
+    /// Whether `--force-direction` was given (a warning when neither a nor d is run).
+    pub direction_given: bool,
     /// Where `TrainLTD.fmu`, `WagonGroup.fmu` (and `strategy_d.ssp`) are.
     pub fmu_dir: &'a Path,
     pub debug_logging: bool,
@@ -144,48 +151,29 @@ pub fn plan(
     Ok(runs)
 }
 
-/// The simulated time (s) of the run under way, shared between the step loop (an observer
-/// stores it at every communication point) and a progress thread.
-#[derive(Debug, Clone, Default)]
-pub struct Clock(Arc<AtomicU64>);
-
-impl Clock {
-    pub fn new() -> Clock {
-        Clock::default()
+/// What the options ask that the plan ignores: `--steps` without strategy d, or
+/// `--force-direction` without a or d (b and c have no force direction).
+pub fn ignored_options(
+    strategies: &[Strategy],
+    steps_given: bool,
+    direction_given: bool,
+) -> Vec<String> {
+    let mut notes = Vec::new();
+    if steps_given && !strategies.contains(&Strategy::D) {
+        notes.push("--steps applies to strategy d only, which is not run: ignored".to_string());
     }
-    #[inline]
-    pub fn set(&self, t: f64) {
-        self.0.store(t.to_bits(), Ordering::Relaxed);
+    if direction_given
+        && !strategies
+            .iter()
+            .any(|s| matches!(s, Strategy::A | Strategy::D))
+    {
+        notes.push(
+            "--force-direction applies to strategies a and d only (b and c couple point to \
+             point), neither of which is run: ignored"
+                .to_string(),
+        );
     }
-    pub fn get(&self) -> f64 {
-        f64::from_bits(self.0.load(Ordering::Relaxed))
-    }
-}
-
-/// An observer that also tells a [`Clock`] the time of every communication point.
-pub struct Clocked {
-    inner: Box<dyn Observer>,
-    clock: Clock,
-}
-
-impl Clocked {
-    pub fn new(inner: Box<dyn Observer>, clock: Clock) -> Clocked {
-        Clocked { inner, clock }
-    }
-}
-
-impl Observer for Clocked {
-    fn watch(&mut self, components: &[(&str, &ModelDescription)]) -> Result<Vec<(usize, String)>> {
-        self.inner.watch(components)
-    }
-    #[inline]
-    fn observe(&mut self, t: f64, values: &[f64]) {
-        self.clock.set(t);
-        self.inner.observe(t, values);
-    }
-    fn finish(&mut self, summary: &mut Summary) {
-        self.inner.finish(summary)
-    }
+    notes
 }
 
 /// What became of one run.
@@ -206,7 +194,16 @@ struct StudySummary<'a> {
 /// Runs the study and writes its files; fails at the end if a run failed (after writing the
 /// others' results, the summary, the report and the plots).
 pub fn run(o: &StudyOptions<'_>) -> Result<Vec<StudyRun>> {
+    if !(o.stop.is_finite() && o.stop > 0.0) {
+        bail!(
+            "--stop {}: the study needs a positive stop time, s",
+            num(o.stop)
+        );
+    }
     let runs = plan(o.strategies, o.steps, o.directions)?;
+    for note in ignored_options(o.strategies, o.steps_given, o.direction_given) {
+        log::warn!("study: {note}");
+    }
     // Every run's time grid is checked before the first one starts: an error after hours of
     // runs would be a poor way to learn of a bad --stop.
     for r in &runs {
@@ -290,14 +287,12 @@ pub fn run(o: &StudyOptions<'_>) -> Result<Vec<StudyRun>> {
     std::fs::write(&path, text + "\n")
         .with_context(|| format!("cannot write {}", path.display()))?;
 
-    // A plot that cannot be drawn leaves the report to be written (without the plots).
-    let (plots, plot_error) = match crate::plot::draw_all(o.out_dir, &done) {
-        Ok(p) => (p, None),
-        Err(e) => {
-            log::error!("study: the plots: {e:#}");
-            (vec![], Some(format!("the plots: {e:#}")))
-        }
-    };
+    // A plot that cannot be drawn leaves the report to be written (with the plots before it).
+    let (plots, plot_error) = crate::plot::draw_all(o.out_dir, &done);
+    let plot_error = plot_error.map(|e| {
+        log::error!("study: the plots: {e:#}");
+        format!("the plots: {e:#}")
+    });
     let report = crate::report::markdown(&done, o.stop, &plots)?;
     let path = o.out_dir.join("report.md");
     std::fs::write(&path, report).with_context(|| format!("cannot write {}", path.display()))?;
@@ -550,5 +545,40 @@ mod tests {
         assert!(e(plan(&[D], &[], Directions::Tangential)).contains("--steps"));
         assert!(e(plan(&[D], &[1e-3, 1e-3], Directions::Tangential)).contains("twice"));
         assert!(e(plan(&[D], &[-1e-3], Directions::Tangential)).contains("--steps"));
+    }
+
+    #[test]
+    fn ignored_options_are_named() {
+        use Strategy::*;
+        assert!(ignored_options(&[A, B], true, false)[0].starts_with("--steps"));
+        assert!(ignored_options(&[B, C], false, true)[0].starts_with("--force-direction"));
+        assert_eq!(ignored_options(&[B, C], true, true).len(), 2);
+        assert!(ignored_options(&[A, D], true, true).is_empty());
+        assert!(ignored_options(&[B], false, false).is_empty());
+    }
+
+    #[test]
+    fn a_zero_stop_is_refused_before_anything_runs() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        for stop in [0.0, -1.0, f64::NAN] {
+            let e = run(&StudyOptions {
+                out_dir: &out,
+                stop,
+                strategies: &[Strategy::A],
+                steps: &DEFAULT_STEPS,
+                steps_given: false,
+                directions: Directions::Tangential,
+                direction_given: false,
+                fmu_dir: dir.path(),
+                debug_logging: false,
+                progress: false,
+            })
+            .err()
+            .unwrap()
+            .to_string();
+            assert!(e.contains("--stop"), "{e}");
+            assert!(!out.exists());
+        }
     }
 }
