@@ -4,12 +4,9 @@ on the straight, so no curve; the 260 s study is a benchmark, not a test).
 * all four strategies run (a, b, c at 1 ms, d at 1 ms and 0.1 ms), the command succeeds;
 * one folder per run with its results.csv (the strategies' columns at 0.01 s);
 * summary.json is {"runs": [...]}, one summary per completed run in the design's schema;
-* report.md has the seed's Tables 1 and 2 beside the runs, the limits, the differences and
-  every plot; the plots are PNG files of the expected size with something drawn on them.
-
-Until WagonGroup offers rest_of_train = single_dof / big_masses, b and c fail; the study still
-writes everything for a and d (checked by the second and third tests) and fails at the end
-naming b and c (the first test).
+* report.md has the seed's Tables 1 and 2 beside the runs, the limits, the differences from
+  strategy b and every plot; the plots are PNG files of the expected size with something drawn
+  on them.
 """
 import json
 import struct
@@ -52,12 +49,12 @@ def test_every_completed_run_has_its_csv_and_summary(study):
     assert (out / "report.md").is_file(), r.stderr
     runs = json.loads((out / "summary.json").read_text())["runs"]
     done = {s["strategy"] for s in runs}
-    assert {"a", "d"} <= done, r.stderr
+    assert done == {"a", "b", "c", "d"}, r.stderr
     by_label = {}
     for s in runs:
         label = s["strategy"] if s["strategy"] != "d" else f"d-{s['step']}"
         by_label[label] = s
-    assert set(by_label) <= set(LABELS)
+    assert sorted(by_label) == sorted(LABELS)
     for label, s in by_label.items():
         for key in ("strategy", "force_direction", "step", "simulated_s", "init_s", "wall_s",
                     "cpu_s", "rt_factor", "steps", "bodies", "dofs", "peak_yq"):
@@ -89,26 +86,53 @@ def png_size(path):
 
 def test_report_and_plots(study, tmp_path):
     out, r = study
+    assert r.returncode == 0, r.stderr
     report = (out / "report.md").read_text()
-    runs = json.loads((out / "summary.json").read_text())["runs"]
     # Every planned run is named, completed or not; a failed one with its reason.
     for label in LABELS:
         assert f"| {label} |" in report, label
     for section in ("## Table 1", "## Table 2", "## Peak Y/Q", "## Differences from the reference run"):
         assert section in report, section
-    # The seed's own figures beside the runs (Table 1: b 283 bodies / 487 DOF; Table 2: d at
-    # 1 ms 14517 s wall; a's printed RT factor 0.45 and its wall clock over 260 s, 0.47).
-    assert "| 283 | 487 |" in report or "b" not in {s["strategy"] for s in runs}
-    assert "14517.00" in report and "0.45 / 0.47" in report
+    # The seed's own figures beside the runs (Table 1: b 283 bodies / 487 DOF, the seed's and
+    # the run's, c 53 / 257; Table 2: d at 1 ms 14517.0 s wall as printed; a's printed RT
+    # factor 0.45 and its wall clock over 260 s, 0.47).
+    assert "| 283 | 487 | b | 283 | 487 |" in report and "| 53 | 257 | c | 53 | 257 |" in report
+    assert "| 14517.0 |" in report and "0.45 / 0.47" in report
     assert "Nadal" in report and "1.34" in report and "Limit 0.8" in report
     assert "Alves Correa" in report
-    if "b" in {s["strategy"] for s in runs}:
-        assert "Against strategy b" in report
-    else:
-        assert "Strategy b was not run (or failed)" in report
+    assert "Against strategy b (run b)" in report
+    # Every run but b in the differences table, with numbers in its cells.
+    for label in LABELS:
+        if label != "b":
+            row = next(l for l in report.splitlines() if l.startswith(f"| {label} | 0."))
+            assert "no common time" not in row, row
     for name, panels in PLOTS.items():
         assert f"]({name})" in report, name
         width, height, size = png_size(out / name)
         assert (width, height) == (1200, 500 * panels), name
         # A blank 1200 x 500 white PNG is under 5 kB; axes, labels and lines make it larger.
         assert size > 20_000, (name, size)
+
+
+def test_a_failed_run_is_named_and_left_out(railcosim, fmu_dir, tmp_path):
+    """d fails (a corrupt strategy_d.ssp beside copies of both FMUs), a runs: exit status 1,
+    the failed run named on stderr and in report.md, summary.json without it."""
+    fmus = tmp_path / "fmus"
+    fmus.mkdir()
+    for f in ("TrainLTD.fmu", "WagonGroup.fmu"):
+        (fmus / f).write_bytes((fmu_dir / f).read_bytes())
+    (fmus / "strategy_d.ssp").write_bytes(b"not a zip archive")
+    out = tmp_path / "study"
+    r = run_master(railcosim, "study", "--out", out, "--stop", 0.5, "--strategies", "a,d",
+                   "--steps", "0.001", "--fmu-dir", fmus, check=False)
+    assert r.returncode == 1, r.stderr
+    assert "panic" not in r.stderr
+    assert "study is incomplete" in r.stderr and "d-0.001: " in r.stderr, r.stderr
+    assert "strategy_d.ssp" in r.stderr, r.stderr
+    report = (out / "report.md").read_text()
+    assert "Runs that failed" in report
+    failed = [l for l in report.splitlines() if l.startswith("- d-0.001: ")]
+    assert len(failed) == 1 and "strategy_d.ssp" in failed[0], report
+    runs = json.loads((out / "summary.json").read_text())["runs"]
+    assert [s["strategy"] for s in runs] == ["a"]
+    assert (out / "a" / "results.csv").is_file()
