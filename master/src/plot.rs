@@ -348,23 +348,34 @@ fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, p: &Panel) -> Result
         ))?;
     }
     // The legend in its own column: a sample of each line (its width; the limits dashed).
-    let font = ("sans-serif", 15).into_font().color(&BLACK);
-    let row = 22;
+    // Rows of 22 px, closer (and a smaller font) when many lines must fit the panel's height.
     let top = 50;
+    let entries = (p.lines.len() + p.y_lines.len()).max(1) as i32;
+    let (_, height) = legend_area.dim_in_pixel();
+    let row = ((height as i32 - top - 10) / entries).clamp(8, 22);
+    let font = ("sans-serif", (row - 4).min(15)).into_font().color(&BLACK);
     for (j, l) in p.lines.iter().enumerate() {
         let y = top + row * j as i32;
         legend_area.draw(&PathElement::new(
             vec![(10, y), (40, y)],
             l.color.stroke_width(l.width),
         ))?;
-        legend_area.draw(&Text::new(l.label.as_str(), (48, y - 8), font.clone()))?;
+        legend_area.draw(&Text::new(
+            l.label.as_str(),
+            (48, y - row / 2 + 3),
+            font.clone(),
+        ))?;
     }
     for (j, (_, label)) in p.y_lines.iter().enumerate() {
         let y = top + row * (p.lines.len() + j) as i32;
         for x in [10, 24] {
             legend_area.draw(&PathElement::new(vec![(x, y), (x + 8, y)], grey))?;
         }
-        legend_area.draw(&Text::new(label.as_str(), (48, y - 8), font.clone()))?;
+        legend_area.draw(&Text::new(
+            label.as_str(),
+            (48, y - row / 2 + 3),
+            font.clone(),
+        ))?;
     }
     Ok(())
 }
@@ -422,6 +433,43 @@ mod tests {
             [4, 3, 2, 2, 1, 1]
         );
         assert_eq!(run_width(0, 1), 1);
+    }
+
+    #[test]
+    fn a_long_legend_fits_its_panel() {
+        // 24 lines (12 runs, both wheels) and the limit: the last line's sample still shows.
+        let last = RGBColor(1, 2, 3);
+        let lines = (0..24)
+            .map(|i| Line {
+                label: format!("d-2.5e-5-coupler_line, wheel {i}"),
+                color: if i == 23 { last } else { COLORS[0] },
+                width: 2,
+                points: vec![(0.0, i as f64), (1.0, i as f64)],
+            })
+            .collect();
+        let panel = Panel {
+            caption: "test".into(),
+            x_desc: "x".into(),
+            y_desc: "y".into(),
+            lines,
+            y_lines: vec![(0.8, "limit 0.8".into())],
+        };
+        let (w, h) = (WIDTH, PANEL_HEIGHT);
+        let mut buf = vec![255u8; (w * h * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+            register_font().unwrap();
+            draw_panel(&root, &panel).unwrap();
+            root.present().unwrap();
+        }
+        // Above the panel's bottom edge, where anything drawn below it would be squashed.
+        let shown = (w - LEGEND_WIDTH..w).any(|x| {
+            (0..h - 5).any(|y| {
+                let k = ((y * w + x) * 3) as usize;
+                buf[k..k + 3] == [last.0, last.1, last.2]
+            })
+        });
+        assert!(shown, "the 24th legend entry is outside the panel");
     }
 
     #[test]
