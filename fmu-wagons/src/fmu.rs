@@ -352,6 +352,25 @@ fn place_rest(
     Ok(())
 }
 
+/// The boundary inputs in an FMU state (the six Reals in a fixed order).
+fn write_inputs<'w, 'a>(w: &'w mut StateWriter<'a>, i: &BoundaryInputs) -> &'w mut StateWriter<'a> {
+    w.f64(i.front_force)
+        .f64(i.rear_force)
+        .f64(i.front_neighbour.0)
+        .f64(i.front_neighbour.1)
+        .f64(i.rear_neighbour.0)
+        .f64(i.rear_neighbour.1)
+}
+
+fn read_inputs(r: &mut StateReader) -> ModelResult<BoundaryInputs> {
+    Ok(BoundaryInputs {
+        front_force: r.f64()?,
+        rear_force: r.f64()?,
+        front_neighbour: (r.f64()?, r.f64()?),
+        rear_neighbour: (r.f64()?, r.f64()?),
+    })
+}
+
 fn group_error(e: GroupError) -> ModelError {
     match e {
         GroupError::Derailment { t, .. } => ModelError::ended(t, e.to_string()),
@@ -1186,27 +1205,13 @@ impl Model for WagonGroupModel {
 
     fn serialize_state(state: &Self::State, out: &mut Vec<u8>) {
         let mut w = StateWriter::new(out);
-        let i = &state.inputs;
-        w.f64(i.front_force)
-            .f64(i.rear_force)
-            .f64(i.front_neighbour.0)
-            .f64(i.front_neighbour.1)
-            .f64(i.rear_neighbour.0)
-            .f64(i.rear_neighbour.1)
+        write_inputs(&mut w, &state.inputs)
             .bool(state.running)
             .bool(state.dirty)
             .bool(state.run.is_some());
         if let Some(r) = &state.run {
-            let e = &r.eval_inputs;
-            w.f64s(&r.q)
-                .f64s(&r.u)
-                .f64s(&r.hidden.values())
-                .f64(e.front_force)
-                .f64(e.rear_force)
-                .f64(e.front_neighbour.0)
-                .f64(e.front_neighbour.1)
-                .f64(e.rear_neighbour.0)
-                .f64(e.rear_neighbour.1)
+            w.f64s(&r.q).f64s(&r.u).f64s(&r.hidden.values());
+            write_inputs(&mut w, &r.eval_inputs)
                 .bool(r.primed)
                 .f64s(&r.q_static)
                 .f64s(&r.out)
@@ -1217,12 +1222,7 @@ impl Model for WagonGroupModel {
 
     fn deserialize_state(&self, bytes: &[u8]) -> ModelResult<Self::State> {
         let mut r = StateReader::new(bytes);
-        let inputs = BoundaryInputs {
-            front_force: r.f64()?,
-            rear_force: r.f64()?,
-            front_neighbour: (r.f64()?, r.f64()?),
-            rear_neighbour: (r.f64()?, r.f64()?),
-        };
+        let inputs = read_inputs(&mut r)?;
         let running = r.bool()?;
         let dirty = r.bool()?;
         let has_run = r.bool()?;
@@ -1242,12 +1242,7 @@ impl Model for WagonGroupModel {
                 hidden.set_values(&r.f64s()?).ok_or_else(|| {
                     ModelError::new("FMU state: hidden states of a different group")
                 })?;
-                let eval_inputs = BoundaryInputs {
-                    front_force: r.f64()?,
-                    rear_force: r.f64()?,
-                    front_neighbour: (r.f64()?, r.f64()?),
-                    rear_neighbour: (r.f64()?, r.f64()?),
-                };
+                let eval_inputs = read_inputs(&mut r)?;
                 let primed = r.bool()?;
                 let mut q_static = [0.0; WHEELS];
                 r.f64s_into(&mut q_static)?;
