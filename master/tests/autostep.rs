@@ -420,21 +420,6 @@ fn an_fmu_without_fmu_state_is_refused_by_name() {
     );
 }
 
-/// Where `TrainLTD.fmu` and `WagonGroup.fmu` are (`FMU_DIR`, else target/fmu).
-fn fmu_dir() -> PathBuf {
-    let d = std::env::var_os("FMU_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root().join("target/fmu"));
-    for f in ["TrainLTD.fmu", "WagonGroup.fmu"] {
-        assert!(
-            d.join(f).is_file(),
-            "{} is missing: pack the FMUs first (`cargo run --release -p tools -- package`; tools/test does)",
-            d.join(f).display()
-        );
-    }
-    d
-}
-
 #[test]
 fn rollback_leaves_no_trace_in_train_ltd_and_wagon_group() {
     // As rollback_leaves_no_trace, on strategy d: TrainLTD's and WagonGroup's FMU states
@@ -442,7 +427,7 @@ fn rollback_leaves_no_trace_in_train_ltd_and_wagon_group() {
     // evaluation that the next step reuses (re-done on restore). 0.4 s at a tolerance of 1e-5,
     // where the boundary forces move from the first steps on (the notch schedule starts at
     // t = 0), so that steps are rejected after the first.
-    let fmus = fmu_dir();
+    let fmus = common::strategy_fmu_dir();
     let dir = tempfile::tempdir().unwrap();
     fn options<'a>(out: &'a Path, fmus: &'a Path) -> StrategyOptions<'a> {
         StrategyOptions {

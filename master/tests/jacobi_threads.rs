@@ -84,28 +84,9 @@ fn threaded_jacobi_equals_sequential_on_the_c_chain() {
     assert_eq!(seq.1, thr.1, "peak_yq differ");
 }
 
-fn fmu_dir() -> PathBuf {
-    let d = std::env::var_os("FMU_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("..")
-                .join("target")
-                .join("fmu")
-        });
-    for f in ["TrainLTD.fmu", "WagonGroup.fmu"] {
-        assert!(
-            d.join(f).is_file(),
-            "{} is missing: pack the FMUs first (`cargo run --release -p tools -- package`; tools/test does)",
-            d.join(f).display()
-        );
-    }
-    d
-}
-
 #[test]
 fn threaded_jacobi_equals_sequential_on_strategy_d() {
-    let fmus = fmu_dir();
+    let fmus = common::strategy_fmu_dir();
     let dir = tempfile::tempdir().unwrap();
     let md = master::fmu::Fmu::open(&fmus.join("WagonGroup.fmu"))
         .unwrap()

@@ -196,3 +196,19 @@ pub fn railcosim(args: &[&str]) -> (bool, String, String) {
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
 }
+
+/// The packed TrainLTD.fmu and WagonGroup.fmu of the strategy tests: `FMU_DIR`, else the
+/// workspace's target/fmu; a missing one is named with how to pack it.
+pub fn strategy_fmu_dir() -> PathBuf {
+    let d = std::env::var_os("FMU_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/fmu"));
+    for f in ["TrainLTD.fmu", "WagonGroup.fmu"] {
+        assert!(
+            d.join(f).is_file(),
+            "{} is missing: pack the FMUs first (`cargo run --release -p tools -- package`; tools/test does)",
+            d.join(f).display()
+        );
+    }
+    d
+}
