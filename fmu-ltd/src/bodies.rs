@@ -41,6 +41,10 @@ pub struct Block {
     pub mass: f64,
     /// Sum of the members' effective masses (with the rotating-mass allowance), kg.
     pub m_eff: f64,
+    /// Inner gears acting in series with the coupler behind / ahead of the block (0 when
+    /// rigid). Where that coupler is not a joint of the set (the group's boundary coupler),
+    /// its caller puts them in series with it.
+    pub series: (usize, usize),
 }
 
 /// The joint between body `rear` and body `rear + 1`.
@@ -114,7 +118,7 @@ impl BodySet {
         let n = train.n;
         let mut offset = vec![0.0; n];
         let mut blocks = Vec::with_capacity(ranges.len());
-        for &(first, count) in ranges {
+        for (&(first, count), &series) in ranges.iter().zip(series) {
             let (mut mass, mut m_eff) = (train.mass[first], train.m_eff[first]);
             for i in first + 1..first + count {
                 offset[i] = offset[i - 1] + train.rest[i - 1];
@@ -126,6 +130,7 @@ impl BodySet {
                 count,
                 mass,
                 m_eff,
+                series,
             });
         }
         let mut joints = Vec::new();

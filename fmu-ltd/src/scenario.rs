@@ -69,8 +69,8 @@ pub struct BigMassesData {
 
 /// One lumped block: vehicles `first..=last` (numbers from the tail). With
 /// `big_masses.inner_gears = series`, `series_rear` of its inner gears act in series with the
-/// joint behind it and `series_front` with the joint ahead of it (the rest stay rigid); a side
-/// without a joint between blocks (the train's end, the group's boundary coupler) takes none.
+/// coupler behind it and `series_front` with the coupler ahead of it (the rest stay rigid),
+/// the group's boundary couplers included; the train's ends, with no coupler, take none.
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct LumpedBlockData {
@@ -793,7 +793,8 @@ impl Scenario {
     }
 
     /// `[big_masses]`: the blocks tile the vehicles outside the group in order, and the series
-    /// gears fit inside their blocks and face a joint between blocks.
+    /// gears fit inside their blocks and face a coupler (a joint between blocks or the group's
+    /// boundary coupler), not the train's ends.
     fn validate_big_masses(&self, bm: &BigMassesData, file: &str) -> Result<(), ScenarioError> {
         let err = |key: String, value: String, message: String| ScenarioError {
             file: file.to_string(),
@@ -835,18 +836,18 @@ impl Scenario {
                     format!("series_rear + series_front exceed the block's {inner} inner gears"),
                 ));
             }
-            if b.series_rear > 0 && (b.first == 1 || b.first == g.front + 1) {
+            if b.series_rear > 0 && b.first == 1 {
                 return Err(err(
                     key("series_rear"),
                     format!("{}", b.series_rear),
-                    "no joint between blocks behind this block (the train's tail or the group's boundary coupler): must be 0".into(),
+                    "no coupler behind this block (the train's tail): must be 0".into(),
                 ));
             }
-            if b.series_front > 0 && (b.last == n || b.last + 1 == g.rear) {
+            if b.series_front > 0 && b.last == n {
                 return Err(err(
                     key("series_front"),
                     format!("{}", b.series_front),
-                    "no joint between blocks ahead of this block (the train's head or the group's boundary coupler): must be 0".into(),
+                    "no coupler ahead of this block (the train's head): must be 0".into(),
                 ));
             }
             next = b.last + 1;

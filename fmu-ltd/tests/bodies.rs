@@ -200,7 +200,8 @@ fn joints_cancel_in_the_sum_of_net_forces() {
 }
 
 /// The `[big_masses]` table is checked where strategy c asks for it: a missing table, a gap in
-/// the blocks and series gears facing the group's boundary are refused naming file and key.
+/// the blocks, series gears facing the train's tail and more series gears than a block holds are
+/// refused naming file and key.
 #[test]
 fn big_masses_table_errors_name_file_and_key() {
     let sc = common::reference();
@@ -221,8 +222,13 @@ fn big_masses_table_errors_name_file_and_key() {
             "big_masses.blocks[1].first",
         ),
         (
-            "{ first = 88, last = 116, series_rear = 14, series_front = 0 }",
-            "{ first = 88, last = 116, series_rear = 14, series_front = 1 }",
+            "{ first = 1, last = 29, series_rear = 0, series_front = 14 }",
+            "{ first = 1, last = 29, series_rear = 1, series_front = 14 }",
+            "big_masses.blocks[0].series_rear",
+        ),
+        (
+            "{ first = 88, last = 116, series_rear = 14, series_front = 14 }",
+            "{ first = 88, last = 116, series_rear = 14, series_front = 15 }",
             "big_masses.blocks[3].series_front",
         ),
     ] {

@@ -299,8 +299,9 @@ fn resolve_wagon_path(wagon_file: &str, resource_dir: Option<&Path>) -> Result<P
 /// The rest of the train's initial state (strategies b, c) around the group's solved static
 /// state: the bodies from the train's quasi-static state ([`crate::group::RestOfTrain::initial_state`]),
 /// then each side shifted so that its boundary coupler, point to point from the group's pivot,
-/// sits at the loaded extension of the train's quasi-static force there (a few fixed-point
-/// passes: the extension moves with the shift at slope ~1), its gear on the loading envelope.
+/// sits at the loaded extension of the train's quasi-static force there (times its gears in
+/// series), each gear on the loading envelope (a few fixed-point passes: the extension moves
+/// with the shift at slope ~1).
 fn place_rest(
     g: &mut WagonGroup,
     t0: f64,
@@ -314,13 +315,17 @@ fn place_rest(
     rest.initial_state(q, u);
     let tr = &rest.train;
     let (gr, gf) = (tr.group_rear, tr.group_front);
-    let target = [
+    // One gear's loaded extension at the train's force; the coupler's is that times its
+    // gears in series.
+    let single = [
         tr.gear.loaded_extension(tr.state.f_coupler[gf]),
         tr.gear.loaded_extension(tr.state.f_coupler[gr - 1]),
     ];
     let nj = rest.set.joints.len();
-    for (k, x) in target.iter().enumerate() {
+    let mut target = [0.0; 2];
+    for (k, x) in single.iter().enumerate() {
         rest.gears[nj + k] = tr.gear.loaded_state(*x);
+        target[k] = rest.boundary_gears(k) as f64 * x;
     }
     g.rest = Some(rest);
     let mut miss = f64::INFINITY;

@@ -161,6 +161,65 @@ fn b_and_c_start_at_the_trains_quasi_static_forces() {
     }
 }
 
+/// Strategy c with series inner gears: the boundary couplers are, like every joint between
+/// blocks, the real gear in series with the inner gears of the neighbour block that face the
+/// group (train4.toml's `series_front` of the block ending at vehicle 116: 14 of its 28, so 15
+/// gears between the group's pivot and that block; the remote locomotive ahead has none, so 1).
+/// N equal gears at one force deflect N times one gear's loaded extension at that force: at the
+/// start (quasi-static, every gear on its loading envelope) the coupler's extension is N times
+/// the loaded extension at its force (1e-9 m: the placing solves the extension to 1e-12 m and the
+/// envelope is smooth); with rigid inner gears N = 1. Without the block's gears in the boundary
+/// coupler the block would be rigid on the side facing the group, the coupler next to the
+/// compared boundary force 15 times too stiff. The start stays at the train's forces as b's does.
+#[test]
+fn c_series_boundary_couplers_hold_the_neighbour_blocks_gears() {
+    let sc = Scenario::load(&scenario_path()).unwrap();
+    let train = Train::new(&sc, false, 0.0, None);
+    let bm = sc.big_masses("train4.toml").unwrap();
+    // Vehicle numbers from 1: the group's rear neighbour is number group_rear (0-based gr - 1).
+    let (gr, gf) = (train.group_rear, train.group_front);
+    let behind = bm.blocks.iter().find(|b| b.last == gr).unwrap();
+    let ahead = bm.blocks.iter().find(|b| b.first == gf + 2).unwrap();
+    let series = [1 + ahead.series_rear, 1 + behind.series_front];
+    assert_eq!(
+        series,
+        [1, 15],
+        "the reference split: half of the 28 inner gears of 88..116"
+    );
+    let log = Logger::silent();
+    for inner in [1, 2] {
+        let mut m = model(3, inner);
+        m.exit_initialization(&log).unwrap();
+        let rest = m.group().unwrap().rest.as_ref().unwrap();
+        for which in 0..2 {
+            let n = if inner == 2 { series[which] } else { 1 };
+            let f = rest.boundary_force[which];
+            let x = rest.boundary_extension[which];
+            let x1 = train.gear.loaded_extension(f);
+            println!(
+                "inner {inner}, boundary {which}: {f:.0} N, extension {x:.6} m = {:.3} x {x1:.6} m",
+                x / x1
+            );
+            assert!(x1 > 1e-3, "loaded beyond the slack: {x1}");
+            assert!(
+                (x - n as f64 * x1).abs() < 1e-9,
+                "inner gears {inner}, boundary coupler {which}: extension {x} m, expected {n} x {x1} m"
+            );
+        }
+    }
+    let (f_front, f_rear) = (train.state.f_coupler[gf], train.state.f_coupler[gr - 1]);
+    for r in run_inside(3, 2, 20) {
+        let tol = |f: f64| (0.002 * f.abs()).max(500.0);
+        assert!(
+            (r[2] - f_front).abs() < tol(f_front) && (r[3] - f_rear).abs() < tol(f_rear),
+            "c series, t = {}: boundary {} / {} N vs the LTD's {f_front} / {f_rear} N",
+            r[0],
+            r[2],
+            r[3]
+        );
+    }
+}
+
 /// Strategy b against strategy a over the first 3 s of the reference scenario (tangent track,
 /// the run-in of the notch schedule): the same train, the group's boundary couplers integrated
 /// with it (b) or driven by TrainLTD's (a). They differ by the integrators (0.1 ms sub-steps in

@@ -1076,7 +1076,9 @@ impl WagonGroup {
             let e = d / len;
             let x = len - bc.neutral;
             let rate = e.dot(&(vg - dpn * v_n));
-            let (f, trial) = self.gear.evaluate(&rest.gears[nj + which], x, rate);
+            // Series gears (strategy c): equal force, each at its share of the extension.
+            let n = bc.gears as f64;
+            let (f, trial) = self.gear.evaluate(&rest.gears[nj + which], x / n, rate / n);
             rest.boundary_trial[which] = trial;
             rest.boundary_force[which] = f;
             rest.boundary_extension[which] = x;

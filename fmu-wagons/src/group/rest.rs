@@ -27,6 +27,10 @@ pub(crate) struct BoundaryCoupler {
     pub along: f64,
     /// Neutral pivot-to-pivot length (the train model's), m.
     pub neutral: f64,
+    /// Equal gears in series: the real coupler and the neighbour block's inner gears facing
+    /// the group (strategy c with series inner gears; 1 otherwise). Each carries the force at
+    /// 1/gears of the extension and its rate.
+    pub gears: usize,
     pub hints: [RouteHint; 2],
     /// Look-up hint of the track normal at the neighbour's pivot.
     pub normal_hint: RouteHint,
@@ -44,7 +48,8 @@ pub struct RestOfTrain {
     pub gears: Vec<GearState>,
     pub(crate) boundary: [BoundaryCoupler; 2],
     pub(crate) boundary_trial: [GearState; 2],
-    /// Force (N, tension positive) and extension (m) of the boundary couplers, last evaluation.
+    /// Force (N, tension positive) and extension (m, of all its gears in series) of the
+    /// boundary couplers, last evaluation.
     pub boundary_force: [f64; 2],
     pub boundary_extension: [f64; 2],
     /// Scratch of one evaluation: the bodies' coordinates and speeds, the end forces.
@@ -67,6 +72,7 @@ impl RestOfTrain {
                 vehicle: gf + 1,
                 along: -train.pivot_offset[gf + 1],
                 neutral: train.chord_neutral[1],
+                gears: 1 + set.blocks[front_body].series.0,
                 hints: [RouteHint::default(); 2],
                 normal_hint: RouteHint::default(),
             },
@@ -75,6 +81,7 @@ impl RestOfTrain {
                 vehicle: gr - 1,
                 along: train.pivot_offset[gr - 1],
                 neutral: train.chord_neutral[0],
+                gears: 1 + set.blocks[rear_body].series.1,
                 hints: [RouteHint::default(); 2],
                 normal_hint: RouteHint::default(),
             },
@@ -117,6 +124,11 @@ impl RestOfTrain {
     /// Whether there are none.
     pub fn is_empty(&self) -> bool {
         self.set.is_empty()
+    }
+
+    /// Gears in series in the boundary coupler `which` (0 front: 120, 1 rear: 116).
+    pub fn boundary_gears(&self, which: usize) -> usize {
+        self.boundary[which].gears
     }
 
     /// Accept the trial gear states of the last evaluation.
