@@ -253,8 +253,9 @@ fn b_agrees_with_strategy_a_on_the_first_seconds() {
 /// Strategy c (rigid and series inner gears) against b over the first 3 s: lumping changes the
 /// train's internal dynamics far from the group, not the momentum balance, so wagon 120's speed
 /// stays within 0.01 m/s of b's (validation's coupling tolerance), and the boundary forces keep
-/// the order of b's (within 20 % of b's peak). Observed: rigid 1.5e-3 m/s, 9.4 kN (5 %);
-/// series 6.5e-4 m/s, 3.3 kN (2 %): the series gears keep the train's compliance.
+/// the order of b's (within 10 % of b's peak: twice the rigid blocks' observed share). Observed:
+/// rigid 1.5e-3 m/s, 9.4 kN (5.5 %); series (the boundary coupler 116 with its 15 gears)
+/// 8.7e-4 m/s, 4.2 kN (2.5 %): the series gears keep the train's compliance.
 #[test]
 fn c_agrees_with_b_on_the_first_seconds() {
     let steps = 3000;
@@ -277,8 +278,8 @@ fn c_agrees_with_b_on_the_first_seconds() {
             peak(3)
         );
         assert!(worst[0] < 0.01, "speed {}", worst[0]);
-        assert!(worst[1] < 0.2 * peak(2), "front force {}", worst[1]);
-        assert!(worst[2] < 0.2 * peak(3), "rear force {}", worst[2]);
+        assert!(worst[1] < 0.1 * peak(2), "front force {}", worst[1]);
+        assert!(worst[2] < 0.1 * peak(3), "rear force {}", worst[2]);
     }
 }
 
