@@ -74,6 +74,10 @@ pub struct AutoStep {
     pub min_step: f64,
     /// Largest communication step, s (`None`: the output grid's step).
     pub max_step: Option<f64>,
+    /// Every step a whole multiple of this, s (`--step-quantum`; `None`: any length). The
+    /// output interval must be a multiple of it; `min_step` is rounded up and `max_step` down
+    /// to multiples.
+    pub quantum: Option<f64>,
     /// The first step tried, s (`None`: the largest).
     pub first_step: Option<f64>,
     /// Replay these step end times (s, increasing, the output grid's points among them)
@@ -92,6 +96,7 @@ impl AutoStep {
             tolerance,
             min_step: DEFAULT_MIN_STEP,
             max_step: None,
+            quantum: None,
             first_step: None,
             replay: None,
             history: None,
@@ -99,8 +104,9 @@ impl AutoStep {
     }
 
     /// Checks the numbers against the output grid's step `grid` (s) and the stop time `stop`
-    /// (s); returns the largest step, s: `--max-step` reduced to the output interval.
-    fn check(&self, grid: f64, stop: f64) -> Result<f64> {
+    /// (s); returns the step bounds: `--max-step` reduced to the output interval, and with a
+    /// quantum both bounds rounded to its multiples.
+    fn check(&self, grid: f64, stop: f64) -> Result<Bounds> {
         if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
             bail!(
                 "--tolerance {}: must be a positive number",
@@ -155,7 +161,121 @@ impl AutoStep {
                 ),
             }
         }
-        Ok(cap)
+        if let Some(q) = self.quantum {
+            return self.check_quantum(q, grid, cap, stop);
+        }
+        Ok(Bounds {
+            min_step: self.min_step,
+            max_step: cap,
+            quanta: None,
+        })
+    }
+
+    /// [`AutoStep::check`] with `--step-quantum q` (s): `cap` is the largest step before
+    /// rounding, s.
+    fn check_quantum(&self, q: f64, grid: f64, cap: f64, stop: f64) -> Result<Bounds> {
+        if !(q.is_finite() && q > 0.0) {
+            bail!(
+                "--step-quantum {}: must be a positive number of seconds",
+                num(q)
+            );
+        }
+        if q / (f64::EPSILON * stop.abs().max(1.0)) < MIN_STEP_ULPS {
+            bail!(
+                "--step-quantum {} s: too small for times up to the stop time {} s (at least {} s: {MIN_STEP_ULPS:e} times the rounding unit of that time)",
+                num(q),
+                num(stop),
+                num(MIN_STEP_ULPS * f64::EPSILON * stop.abs().max(1.0))
+            );
+        }
+        // Every output point must be a whole number of quanta from the start, or the steps
+        // could not land on it.
+        let per = grid / q;
+        let per_output = per.round();
+        if per_output < 1.0 || (per - per_output).abs() > QUANTUM_REL_TOL * per_output {
+            bail!(
+                "--step-quantum {} s: the output interval {} s is not a whole multiple of it, so the steps could not land on every output point; choose a quantum that divides the output interval",
+                num(q),
+                num(grid)
+            );
+        }
+        // The slack keeps a bound that is a multiple up to rounding (0.001 / 2.5e-5) whole.
+        let n_max = (cap / q * (1.0 + QUANTUM_REL_TOL)).floor();
+        if n_max < 1.0 {
+            bail!(
+                "--max-step {} s is below --step-quantum {} s",
+                num(cap),
+                num(q)
+            );
+        }
+        let n_min = (self.min_step / q * (1.0 - QUANTUM_REL_TOL))
+            .ceil()
+            .max(1.0);
+        if n_min > n_max {
+            bail!(
+                "--min-step {} s rounded up to a multiple of --step-quantum {} s is above the largest step {} s",
+                num(self.min_step),
+                num(q),
+                num(n_max * q)
+            );
+        }
+        Ok(Bounds {
+            min_step: n_min * q,
+            max_step: n_max * q,
+            quanta: Some(Quanta {
+                q,
+                per_output: per_output as u64,
+                n_min: n_min as u64,
+                n_max: n_max as u64,
+            }),
+        })
+    }
+}
+
+/// Relative slack for "a whole multiple of the quantum" (the output interval, the bounds):
+/// decimal steps such as 0.01 / 2.5e-5 are whole only up to rounding.
+pub const QUANTUM_REL_TOL: f64 = 1e-9;
+
+/// The step bounds of a run, after [`AutoStep::check`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Bounds {
+    /// Smallest and largest communication step, s (multiples of the quantum when there is one).
+    min_step: f64,
+    max_step: f64,
+    quanta: Option<Quanta>,
+}
+
+/// Steps in whole quanta: `q` s each, `per_output` of them from one output point to the next,
+/// every step `n_min` to `n_max` of them (but the last before an output point, which takes
+/// what is left).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Quanta {
+    q: f64,
+    per_output: u64,
+    n_min: u64,
+    n_max: u64,
+}
+
+impl Quanta {
+    /// The whole quanta of a proposed step `h` (s), within the bounds: rounded down (never
+    /// longer than proposed), the slack keeping a step that is a multiple up to rounding.
+    #[inline]
+    fn of(&self, h: f64) -> u64 {
+        ((h / self.q * (1.0 + QUANTUM_REL_TOL)).floor() as u64).clamp(self.n_min, self.n_max)
+    }
+}
+
+/// The step (in quanta) from a point `remaining` quanta before the next output point, for a
+/// controller step of `n` quanta: all that is left if it fits, half of it (rounded up) if less
+/// than two steps are left (no sliver), else `n`.
+#[inline]
+fn quanta_to_take(n: u64, remaining: u64) -> u64 {
+    if remaining <= n {
+        remaining
+    } else if remaining < 2 * n {
+        remaining.div_ceil(2)
+    } else {
+        n
     }
 }
 
@@ -378,8 +498,8 @@ impl Engine {
     /// grid of the setup's step.
     pub fn run_auto(mut self, a: &AutoStep) -> Result<Summary> {
         self.warn_stop_off_grid("output interval");
-        let max_step = a.check(self.step, self.start + self.steps as f64 * self.step)?;
-        let result = self.auto_steps(a, max_step);
+        let bounds = a.check(self.step, self.start + self.steps as f64 * self.step)?;
+        let result = self.auto_steps(a, bounds);
         let sink = self.sink.take().expect("open sink");
         let written = sink.finish();
         let (wall, cpu, end, stats) = result?;
@@ -415,8 +535,9 @@ impl Engine {
             peak_yq: None,
             autostep: Some(AutoStepSummary {
                 tolerance: a.tolerance,
-                min_step: a.min_step,
-                max_step,
+                min_step: bounds.min_step,
+                max_step: bounds.max_step,
+                quantum: a.quantum,
                 accepted: stats.accepted,
                 rejected: stats.rejected,
                 forced: stats.forced,
@@ -438,7 +559,7 @@ impl Engine {
     fn auto_steps(
         &mut self,
         a: &AutoStep,
-        max_step: f64,
+        bounds: Bounds,
     ) -> Result<(f64, f64, Option<f64>, Stats)> {
         let show = self.progress && std::io::IsTerminal::is_terminal(&std::io::stderr());
         let done = AtomicU64::new(0);
@@ -458,7 +579,7 @@ impl Engine {
             };
             let result = match &a.replay {
                 Some(ends) => self.replay_loop(&mut comps, ends, &done, &mut stats),
-                None => self.auto_loop(&mut comps, a, max_step, &done, &mut stats),
+                None => self.auto_loop(&mut comps, a, bounds, &done, &mut stats),
             };
             let wall = wall0.elapsed().as_secs_f64();
             let cpu = ((crate::cputime::process_cpu_seconds() - cpu0) * 1e9).round() / 1e9;
@@ -506,14 +627,18 @@ impl Engine {
         &mut self,
         comps: &mut Vec<Comp>,
         a: &AutoStep,
-        max_step: f64,
+        bounds: Bounds,
         done: &AtomicU64,
         stats: &mut Stats,
     ) -> Result<Option<f64>> {
         let terms = terms(comps);
         let order = self.order;
         let tol = a.tolerance;
-        let min_step = a.min_step;
+        let Bounds {
+            min_step,
+            max_step,
+            quanta,
+        } = bounds;
         let mut before = Bus {
             real: self.bus.real.clone(),
             int: self.bus.int.clone(),
@@ -523,20 +648,40 @@ impl Engine {
         let mut since_output = 0u64;
         // Consecutive steps forced at --min-step.
         let mut forced_run = 0u64;
-        let mut t = self.start;
+        let start = self.start;
+        let mut t = start;
+        // With a quantum: quanta from the start to t (times are start + m q, exact multiples,
+        // as a fixed grid of the quantum computes them, but the output points, which are the
+        // output grid's own), and the step in quanta (`n`, h = n q).
+        let mut m = 0u64;
+        let mut n = 0u64;
         for k in 0..self.steps {
             let t_grid = self.start + (k + 1) as f64 * self.step;
+            let m_grid = quanta.map_or(0, |qs| (k + 1) * qs.per_output);
             let mut at_grid = false;
             while !at_grid {
                 let remaining = t_grid - t;
                 // Land on the grid point; split the last two steps evenly rather than leave
                 // a sliver.
-                let mut h = if remaining <= h_ctrl * (1.0 + 1e-9) {
+                let mut h = if let Some(qs) = quanta {
+                    n = quanta_to_take(qs.of(h_ctrl), m_grid - m);
+                    n as f64 * qs.q
+                } else if remaining <= h_ctrl * (1.0 + 1e-9) {
                     remaining
                 } else if remaining < 2.0 * h_ctrl {
                     0.5 * remaining
                 } else {
                     h_ctrl
+                };
+                // Whether a step of h (n quanta) lands on the grid point, and where it ends.
+                let lands = |h: f64, n: u64| match quanta {
+                    Some(_) => m + n >= m_grid,
+                    None => h >= remaining,
+                };
+                let end = |h: f64, n: u64| match quanta {
+                    _ if lands(h, n) => t_grid,
+                    Some(qs) => start + (m + n) as f64 * qs.q,
+                    None => t + h,
                 };
                 for c in comps.iter_mut() {
                     c.inst.save_state()?;
@@ -546,8 +691,7 @@ impl Engine {
                 before.boolean.copy_from_slice(&self.bus.boolean);
                 let mut rejected = 0u32;
                 let err = loop {
-                    let lands = h >= remaining;
-                    let t_next = if lands { t_grid } else { t + h };
+                    let t_next = end(h, n);
                     if t_next <= t {
                         bail!(
                             "--step auto: the step of {} s from t = {} s does not advance the time (master bug: --min-step is checked against the stop time)",
@@ -579,7 +723,11 @@ impl Engine {
                         forced_run = 0;
                         break err;
                     }
-                    if h <= min_step * (1.0 + 1e-9) {
+                    let smallest = match quanta {
+                        Some(qs) => n <= qs.n_min,
+                        None => h <= min_step * (1.0 + 1e-9),
+                    };
+                    if smallest {
                         if stats.forced == 0 {
                             log::warn!(
                                 "--step auto: at t = {} s the coupling-error estimate {err:.3e} exceeds the tolerance {tol:e} at the smallest step {} s; accepted anyway (counted in the summary as forced)",
@@ -598,7 +746,14 @@ impl Engine {
                         }
                         break err;
                     }
-                    let h_new = (h * factor(err, tol)).max(min_step);
+                    let h_new = match quanta {
+                        Some(qs) => {
+                            // factor < 1 here (err > tol), so the step shrinks by a quantum at least.
+                            n = qs.of(h * factor(err, tol));
+                            n as f64 * qs.q
+                        }
+                        None => (h * factor(err, tol)).max(min_step),
+                    };
                     log::debug!(
                         "--step auto: rejected the step from t = {} s of {} s: estimate {err:.3e} > tolerance {tol:e}; retrying with {} s",
                         num(t),
@@ -615,8 +770,8 @@ impl Engine {
                     rejected += 1;
                     h = h_new;
                 };
-                at_grid = h >= remaining;
-                let t_next = if at_grid { t_grid } else { t + h };
+                at_grid = lands(h, n);
+                let t_next = end(h, n);
                 let used = t_next - t;
                 h_ctrl = proposal(used, h_ctrl, err, tol, rejected > 0).clamp(min_step, max_step);
                 stats.accepted += 1;
@@ -633,6 +788,7 @@ impl Engine {
                 }
                 self.after_step(comps, t_next, at_grid, &mut since_output)?;
                 t = t_next;
+                m += n;
             }
             done.store(k + 1, Ordering::Relaxed);
         }
@@ -754,6 +910,50 @@ mod tests {
         assert_eq!(proposal(1e-3, 1e-3, 0.0, 1e-3, true), 1e-3);
         assert!((proposal(1e-3, 1e-3, 0.9e-3, 1e-3, true) - 1e-3).abs() < 1e-15);
         assert!((proposal(1e-3, 1e-3, 1.8e-3, 1e-3, true) - 0.5e-3).abs() < 1e-15);
+    }
+
+    #[test]
+    fn decimal_quanta_divide_decimal_bounds() {
+        // 0.01 / 2.5e-5 and 0.001 / 2.5e-5 are whole only up to rounding: 400 and 40 quanta,
+        // and the default --min-step (1e-6) rounds up to one quantum.
+        let a = AutoStep {
+            quantum: Some(2.5e-5),
+            max_step: Some(1e-3),
+            ..AutoStep::new(1e-4)
+        };
+        let b = a.check(0.01, 260.0).unwrap();
+        let qs = b.quanta.unwrap();
+        assert_eq!((qs.per_output, qs.n_min, qs.n_max), (400, 1, 40));
+        assert_eq!((b.min_step, b.max_step), (2.5e-5, 40.0 * 2.5e-5));
+        // A proposal is rounded down to whole quanta, within the bounds.
+        assert_eq!(qs.of(1e-3), 40);
+        assert_eq!(qs.of(0.9e-3), 36);
+        assert_eq!(qs.of(7.4e-5), 2);
+        assert_eq!(qs.of(3.0 * 2.5e-5), 3);
+        assert_eq!(qs.of(1e-7), 1);
+        assert_eq!(qs.of(1.0), 40);
+        // --min-step between quanta rounds up.
+        let a = AutoStep {
+            quantum: Some(2.5e-5),
+            min_step: 6e-5,
+            ..AutoStep::new(1e-4)
+        };
+        assert_eq!(a.check(0.01, 260.0).unwrap().quanta.unwrap().n_min, 3);
+        // Without a quantum the bounds are as given.
+        let b = AutoStep::new(1e-4).check(0.01, 260.0).unwrap();
+        assert_eq!((b.min_step, b.max_step, b.quanta), (1e-6, 0.01, None));
+    }
+
+    #[test]
+    fn the_last_quanta_before_an_output_point_are_shared_not_left_as_a_sliver() {
+        assert_eq!(quanta_to_take(4, 400), 4);
+        assert_eq!(quanta_to_take(4, 8), 4);
+        // Steps of 4: with 7 left, 4 then 3; with 5 left, 3 then 2 (not 4 then 1).
+        assert_eq!(quanta_to_take(4, 7), 4);
+        assert_eq!(quanta_to_take(4, 5), 3);
+        assert_eq!(quanta_to_take(4, 4), 4);
+        assert_eq!(quanta_to_take(4, 1), 1);
+        assert_eq!(quanta_to_take(1, 1), 1);
     }
 
     #[test]

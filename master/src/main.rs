@@ -71,6 +71,11 @@ struct AutoArgs {
     /// With --step auto: the largest communication step, s (default: the output interval).
     #[arg(long, allow_negative_numbers = true)]
     max_step: Option<f64>,
+    /// With --step auto: every step a whole multiple of this, s (default: any length); the
+    /// output interval must be a multiple of it. Set it to the FMUs' internal step limit
+    /// (solver.max_step) to keep their sub-steps the same whatever the step (docs/master.md).
+    #[arg(long, allow_negative_numbers = true)]
+    step_quantum: Option<f64>,
 }
 
 impl AutoArgs {
@@ -81,6 +86,7 @@ impl AutoArgs {
             StepArg::Auto => Ok(Some(AutoStep {
                 min_step: self.min_step.unwrap_or(DEFAULT_MIN_STEP),
                 max_step: self.max_step,
+                quantum: self.step_quantum,
                 ..AutoStep::new(self.tolerance.unwrap_or(DEFAULT_TOLERANCE))
             })),
             StepArg::Fixed(_) => {
@@ -88,6 +94,7 @@ impl AutoArgs {
                     (self.tolerance.is_some(), "--tolerance"),
                     (self.min_step.is_some(), "--min-step"),
                     (self.max_step.is_some(), "--max-step"),
+                    (self.step_quantum.is_some(), "--step-quantum"),
                 ] {
                     if given {
                         anyhow::bail!("{flag} applies to --step auto only");

@@ -218,9 +218,11 @@ pub struct Summary {
 pub struct AutoStepSummary {
     /// The tolerance on the coupling-error estimate (dimensionless, in nominal units).
     pub tolerance: f64,
-    /// The bounds of the step, s.
+    /// The bounds of the step, s (with a quantum, rounded to its multiples).
     pub min_step: f64,
     pub max_step: f64,
+    /// Every step a whole multiple of this, s (`--step-quantum`); `null` without.
+    pub quantum: Option<f64>,
     /// Steps accepted (including forced ones) and rejected (rolled back and retried).
     pub accepted: u64,
     pub rejected: u64,

@@ -315,6 +315,160 @@ fn a_max_step_above_the_output_interval_is_reduced_with_a_warning() {
     assert_eq!(rows.len(), 6);
 }
 
+/// The step lengths and end times of a run's `steps.csv`, s.
+fn history(out: &Path) -> Vec<(f64, f64, f64)> {
+    std::fs::read_to_string(out.join("steps.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let c: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            (c[0], c[1], c[2])
+        })
+        .collect()
+}
+
+/// `x / q` is a whole number up to the rounding of decimal multiples (relative 1e-9).
+fn whole(x: f64, q: f64) -> bool {
+    let n = x / q;
+    (n - n.round()).abs() <= 1e-9 * n.abs().max(1.0)
+}
+
+#[test]
+fn a_quantum_makes_every_step_and_every_step_end_a_whole_multiple_of_it() {
+    // --step-quantum 1e-4: the controller still rolls back and varies the step (0.025-2.4 ms
+    // at 1e-3 without a quantum), but every step and every step end is a whole number of
+    // quanta, so an FMU that sub-steps at a divisor of the quantum keeps its sub-step. The
+    // default --min-step (1e-6) is rounded up to one quantum, --max-step (10 ms) stays.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("q");
+    let reference = monolithic(2.0);
+    let (h, rows, summary, _) = run(
+        &out,
+        "2",
+        &[
+            "--step",
+            "auto",
+            "--tolerance",
+            "1e-3",
+            "--step-quantum",
+            "1e-4",
+        ],
+    );
+    let a = &summary["autostep"];
+    assert_eq!(a["quantum"], 1e-4, "{a}");
+    assert_eq!(a["min_step"], 1e-4, "{a}");
+    assert_eq!(a["max_step"], 0.01, "{a}");
+    assert!(a["rejected"].as_u64().unwrap() >= 1, "{a}");
+    let hist = history(&out);
+    assert_eq!(hist.len() as u64, a["accepted"].as_u64().unwrap());
+    let mut lengths = std::collections::BTreeSet::new();
+    for &(end, step, err) in &hist {
+        assert!(whole(step, 1e-4) && whole(end, 1e-4), "{end} {step}");
+        assert!(step >= 1e-4 * (1.0 - 1e-9), "{step}");
+        // Above the tolerance only at the smallest step (forced).
+        assert!(
+            err <= 1e-3 || step <= 1e-4 * (1.0 + 1e-9),
+            "{end} {step} {err}"
+        );
+        lengths.insert((step / 1e-4).round() as u64);
+    }
+    assert!(lengths.len() >= 3, "the step hardly varies: {lengths:?}");
+    // The rows stay on the 10 ms grid, and the error stays of the order of the per-step
+    // bound tol x 0.1 m (as without a quantum, above: asserted within twice it; a quantum of
+    // 0.1 ms rounds the controller's steps down, never up, so it can only be more accurate).
+    assert_eq!(rows.len(), 201);
+    let e = error_against(&h, &rows, &reference);
+    assert!(e < 2.0 * 1e-3 * 0.1, "{e}");
+}
+
+#[test]
+fn a_quantum_with_one_step_length_left_is_the_fixed_step() {
+    // --step-quantum 2.5 ms with --min-step and --max-step 2.5 ms leaves the controller one
+    // step length: the run is the fixed 2.5 ms run (every step forced, none rolled back),
+    // with the same step end times (start + k q), so the same numbers up to the rounding of
+    // the output points' times (0.01 k against 0.0025 (4 k): relative 1e-12 asserted).
+    let dir = tempfile::tempdir().unwrap();
+    let (h, rows, summary, _) = run(
+        &dir.path().join("q"),
+        "1",
+        &[
+            "--step",
+            "auto",
+            "--step-quantum",
+            "0.0025",
+            "--min-step",
+            "0.0025",
+            "--max-step",
+            "0.0025",
+        ],
+    );
+    let (hf, rf, _, _) = run(
+        &dir.path().join("f"),
+        "1",
+        &["--step", "0.0025", "--output-interval", "0.01"],
+    );
+    assert_eq!(summary["autostep"]["rejected"], 0);
+    assert_eq!(summary["steps"], 400);
+    assert_eq!(h, hf);
+    assert_eq!(rows.len(), rf.len());
+    for (a, b) in rows.iter().zip(&rf) {
+        for (x, y) in a.iter().zip(b) {
+            assert!(
+                (x - y).abs() <= 1e-12 * x.abs().max(1e-3),
+                "{a:?} against {b:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_quantum_that_does_not_divide_the_output_interval_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let sys = system();
+    let out = dir.path().join("out");
+    let refused = |args: &[&str]| {
+        let mut all = vec!["run", p(&sys), "--stop", "0.1", "--out", p(&out)];
+        all.extend_from_slice(args);
+        let (ok, _, err) = railcosim(&all);
+        assert!(!ok, "{args:?} accepted");
+        err
+    };
+    // 3 ms into 10 ms: the output points would be unreachable.
+    let err = refused(&["--step", "auto", "--step-quantum", "0.003"]);
+    assert!(
+        err.contains(
+            "--step-quantum 0.003 s: the output interval 0.01 s is not a whole multiple of it"
+        ),
+        "{err}"
+    );
+    // Larger than the output interval.
+    let err = refused(&["--step", "auto", "--step-quantum", "0.02"]);
+    assert!(err.contains("is not a whole multiple of it"), "{err}");
+    let err = refused(&[
+        "--step",
+        "auto",
+        "--step-quantum",
+        "0.001",
+        "--max-step",
+        "0.0005",
+    ]);
+    assert!(
+        err.contains("--max-step 0.0005 s is below --step-quantum 0.001 s"),
+        "{err}"
+    );
+    let err = refused(&["--step", "auto", "--step-quantum", "-1"]);
+    assert!(
+        err.contains("--step-quantum -1: must be a positive number"),
+        "{err}"
+    );
+    let err = refused(&["--step", "0.001", "--step-quantum", "0.001"]);
+    assert!(
+        err.contains("--step-quantum applies to --step auto only"),
+        "{err}"
+    );
+}
+
 #[test]
 fn a_non_finite_output_is_an_error_naming_it() {
     // A starts at 1e308 m: B's coupling force, 400 N/m times that, overflows, and B's position
