@@ -8,6 +8,7 @@ the peak YQ2m of wagons 120 and 117. Asserted: the error control's mechanics (ev
 estimate within the tolerance, the step history consistent with the summary, rows on the output
 grid), and the issue's accuracy target, auto's difference from 0.025 ms no larger than 0.1 ms's
 in each item, which this version does not reach (xfail, strict: docs/master.md has the figures).
+auto runs with --step-quantum 0.025 ms, so that its steps keep the FMUs' sub-steps too.
 Not asserted: time (tools/bench-autostep measures it).
 """
 import json
@@ -39,11 +40,15 @@ def runs(fmu_dir, railcosim, tmp_path_factory):
     ssd.write_text(system.replace("../../target/fmu/", str(fmu_dir) + "/"))
     signals = ",".join("wagons." + n for n in (SPEED, *FORCES, *PEAKS))
     out = {}
-    for name, step in (("fine", "0.000025"), ("fixed", "0.0001"), ("auto", "auto")):
+    # auto's steps whole multiples of the FMUs' sub-step limit, as 0.1 ms and 0.025 ms are: the
+    # FMUs split a step into equal sub-steps of at most LIMIT, so any other step would change
+    # their sub-step and the difference would include the integrators' (docs/master.md).
+    for name, step, more in (("fine", "0.000025", ()), ("fixed", "0.0001", ()),
+                             ("auto", "auto", ("--step-quantum", LIMIT))):
         d = tmp_path_factory.mktemp(name)
         run_master(railcosim, "run", ssd, "--stop", WINDOW_S, "--step", step, "--output-interval", 0.01,
                    "--outputs", signals, "--start", f"train.solver.max_step={LIMIT}",
-                   "--start", f"wagons.solver.max_step={LIMIT}", "--out", d)
+                   "--start", f"wagons.solver.max_step={LIMIT}", *more, "--out", d)
         header, data = read_master_csv(d / "results.csv")
         out[name] = (d, {n.removeprefix("wagons."): data[:, i] for i, n in enumerate(header)},
                      json.loads((d / "summary.json").read_text()))
@@ -71,8 +76,9 @@ def test_every_run_has_the_same_10_ms_rows(runs):
 
 
 @pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="issue 16's target not reached: the estimate lets steps of "
-                   "several ms through where the coupling error builds up (docs/master.md)")
+                   reason="issue 16's target not reached: over 0-12 s auto (with the quantum, as "
+                   "without) is 0.039 % of the peak force from 0.025 ms, 0.1 ms 0.004 %: the "
+                   "estimate lets steps of several ms through (docs/master.md)")
 def test_auto_is_no_further_from_0_025_ms_than_0_1_ms_is(runs):
     ref = runs["fine"][1]
     auto = differences(runs["auto"][1], ref)
@@ -104,3 +110,9 @@ def test_auto_keeps_every_accepted_estimate_within_the_tolerance(runs):
     assert np.allclose(series["time"], np.arange(len(series["time"])) * 0.01, rtol=0, atol=1e-9)
     # The controller varies the step: smaller than its 10 ms bound somewhere.
     assert a["smallest_step"] < a["largest_step"], a
+    # Every step and every step end a whole number of quanta (up to the rounding of decimal
+    # multiples), the smallest step one quantum.
+    assert a["quantum"] == LIMIT and a["min_step"] == LIMIT, a
+    for col in (0, 1):
+        n = hist[:, col] / LIMIT
+        assert np.all(np.abs(n - np.round(n)) <= 1e-9 * np.maximum(n, 1)), hist[np.argmax(np.abs(n - np.round(n)))]
