@@ -375,8 +375,10 @@ fn a_quantum_makes_every_step_and_every_step_end_a_whole_multiple_of_it() {
     }
     assert!(lengths.len() >= 3, "the step hardly varies: {lengths:?}");
     // The rows stay on the 10 ms grid, and the error stays of the order of the per-step
-    // bound tol x 0.1 m (as without a quantum, above: asserted within twice it; a quantum of
-    // 0.1 ms rounds the controller's steps down, never up, so it can only be more accurate).
+    // bound tol x 0.1 m (as without a quantum, above: asserted within twice it). The quantum
+    // rounds the controller's steps down, but where it wants less than one quantum the step
+    // is forced at one (measured: 12543 of 18820 steps, where 25042 without a quantum went
+    // down to 0.025 ms), so the error could be larger than without it.
     assert_eq!(rows.len(), 201);
     let e = error_against(&h, &rows, &reference);
     assert!(e < 2.0 * 1e-3 * 0.1, "{e}");
