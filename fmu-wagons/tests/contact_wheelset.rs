@@ -455,3 +455,70 @@ fn every_pose_inside_the_flange_climb_limit_evaluates() {
     }
     assert!(loaded > 300, "{loaded}");
 }
+
+/// The step loop's lean evaluation (`evaluate_loads`) gives the full evaluation's force,
+/// moment, Y, Q, loaded points and spin speed bit for bit (it is the same arithmetic in the
+/// same order, without the per-point details) over the benchmark's 1024 varied poses (tread
+/// and flange, yawed +-10 mrad, pressed 120-200 um, moving), warm (1e-6 off) and cold, with and
+/// without a spin-up torque. A difference in any bit fails.
+#[test]
+fn lean_evaluation_equals_the_full_one_bit_for_bit() {
+    let (m, _) = model();
+    let n = 1024;
+    let mut flanging = 0;
+    for k in 0..n {
+        let u = (k * 37 % n) as f64 / n as f64;
+        let v = (k * 101 % n) as f64 / n as f64;
+        let y = -0.008 + 0.016 * u;
+        let yaw = -0.01 + 0.02 * v;
+        let rigid = m.table().lookup(y, yaw).unwrap();
+        let pose = WheelsetPose {
+            y,
+            z: rigid.z - 120e-6 - 80e-6 * v,
+            roll: rigid.roll + 1e-5 * (u - 0.5),
+            yaw,
+        };
+        let motion = WheelsetMotion {
+            forward_speed: 20.0,
+            lateral_velocity: 0.02 * (u - 0.5),
+            yaw_rate: 0.04 * (v - 0.5),
+            ..Default::default()
+        };
+        let cold = m.evaluate(&pose, &motion, 0.0, f64::NAN).unwrap();
+        for (torque, guess) in [
+            (0.0, f64::NAN),
+            (0.0, cold.spin_speed * (1.0 + 1e-6)),
+            (150.0, cold.spin_speed * (1.0 - 1e-6)),
+        ] {
+            let full = m.evaluate(&pose, &motion, torque, guess).unwrap();
+            let lean = m.evaluate_loads(&pose, &motion, torque, guess).unwrap();
+            let bits = |l: &fmu_wagons::contact::wheelset::WheelsetLoads| {
+                let mut b: Vec<u64> = l
+                    .force
+                    .iter()
+                    .chain(&l.moment)
+                    .map(|x| x.to_bits())
+                    .collect();
+                for w in &l.wheels {
+                    b.extend([
+                        w.lateral.to_bits(),
+                        w.vertical.to_bits(),
+                        w.loaded_points as u64,
+                    ]);
+                }
+                b.push(l.spin_speed.to_bits());
+                b
+            };
+            assert_eq!(
+                bits(&lean),
+                bits(&full.loads()),
+                "pose {pose:?} torque {torque} guess {guess}"
+            );
+        }
+        if cold.wheels.iter().any(|w| w.lateral > 20e3) {
+            flanging += 1;
+        }
+    }
+    // the poses include flange contact (Y above 20 kN on a wheel)
+    assert!(flanging > 50, "{flanging} flanging poses");
+}

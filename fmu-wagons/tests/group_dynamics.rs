@@ -345,3 +345,54 @@ fn rebased_inputs_equal_a_fresh_evaluation() {
         );
     }
 }
+
+/// The curve run of the benchmark (6 s from the tangent at 27.99 km into the 200 m curve, 25 kN
+/// at the front): at every 1 ms step of the next 0.3 s each wheelset's lean contact result in
+/// the group (`wheel_forces`, from `evaluate_loads`) equals the full evaluation at the same
+/// inputs (`wheelset_contact_details`) bit for bit (the same arithmetic in the same order);
+/// the run has flange contact (a wheel's Y above 20 kN), so both tread and flange points are
+/// compared.
+#[test]
+fn lean_contact_in_the_curve_run_equals_the_full_evaluation() {
+    let (mut g, solver) = load();
+    g.inputs.front_force = 25_000.0;
+    let st = g.quasi_static(27_990.0, 18.5, &solver).unwrap();
+    let (mut q, mut u) = (st.q, st.u);
+    let mut integ = SemiImplicitEuler::new(g.dofs);
+    let mut a = vec![0.0; g.dofs];
+    let mut y_max: f64 = 0.0;
+    for k in 0..6300 {
+        let t = k as f64 * 1e-3;
+        integ
+            .advance(&mut g, t, 1e-3, solver.max_step, &mut q, &mut u)
+            .unwrap();
+        if k < 6000 {
+            continue;
+        }
+        g.evaluate(t + 1e-3, &q, &u, &mut a).unwrap();
+        for (w, lean) in g.wheel_forces.iter().enumerate() {
+            let full = g.wheelset_contact_details(w).unwrap().loads();
+            assert!(
+                lean.force
+                    .iter()
+                    .zip(&full.force)
+                    .all(|(x, y)| x.to_bits() == y.to_bits())
+                    && lean
+                        .moment
+                        .iter()
+                        .zip(&full.moment)
+                        .all(|(x, y)| x.to_bits() == y.to_bits())
+                    && lean.spin_speed.to_bits() == full.spin_speed.to_bits()
+                    && lean.wheels == full.wheels,
+                "step {k} wheelset {w}: {lean:?} vs {full:?}"
+            );
+            y_max = y_max
+                .max(lean.wheels[0].lateral)
+                .max(lean.wheels[1].lateral);
+        }
+    }
+    assert!(
+        y_max > 20e3,
+        "largest Y {y_max} N: no flange contact in the run"
+    );
+}

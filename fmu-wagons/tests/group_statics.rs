@@ -82,7 +82,8 @@ fn off_centre_load_obeys_the_moment_balance_and_the_lever_rule() {
     let kin = g.kinematics();
     // Wagon 120 (front): its 8 wheels and its 11 bodies.
     let (mut dq, mut b_sum, mut n) = (0.0, 0.0, 0);
-    for wf in &g.wheel_forces[..4] {
+    for k in 0..4 {
+        let wf = g.wheelset_contact_details(k).unwrap();
         dq += wf.wheels[0].vertical - wf.wheels[1].vertical;
         let lp = wf.wheels[0].points[0].position[1];
         let rp = wf.wheels[1].points[0].position[1];

@@ -265,6 +265,48 @@ pub struct WheelsetForces {
     pub spin_speed: f64,
 }
 
+impl WheelsetForces {
+    /// The step loop's share of these results (what [`WheelsetContactModel::evaluate_loads`]
+    /// gives).
+    pub fn loads(&self) -> WheelsetLoads {
+        WheelsetLoads {
+            force: self.force,
+            moment: self.moment,
+            wheels: self.wheels.map(|w| WheelLoads {
+                lateral: w.lateral,
+                vertical: w.vertical,
+                loaded_points: w.loaded_points,
+            }),
+            spin_speed: self.spin_speed,
+        }
+    }
+}
+
+/// One wheel's Y and Q ([`WheelForces`] without its points).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct WheelLoads {
+    /// Y, N (as [`WheelForces::lateral`]).
+    pub lateral: f64,
+    /// Q, N (as [`WheelForces::vertical`]).
+    pub vertical: f64,
+    /// Number of loaded contact points.
+    pub loaded_points: usize,
+}
+
+/// The rail forces on one wheelset as the step loop needs them: [`WheelsetForces`] without the
+/// per-point details (a tenth of its size, so the step loop neither zeroes nor copies those).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct WheelsetLoads {
+    /// Sum of all rail-on-wheel forces, track axes, N.
+    pub force: [f64; 3],
+    /// Their moment about the wheelset centre, track axes, N m.
+    pub moment: [f64; 3],
+    /// Per wheel, [left, right].
+    pub wheels: [WheelLoads; 2],
+    /// Solved spin speed, rad/s (store it as the next guess).
+    pub spin_speed: f64,
+}
+
 /// Everything needed to evaluate one wheelset's contact, built once at start-up from data.
 #[derive(Debug, Clone)]
 pub struct WheelsetContactModel {
@@ -369,6 +411,42 @@ impl WheelsetContactModel {
         spin_up_torque: f64,
         spin_guess: f64,
     ) -> Result<WheelsetForces, ContactError> {
+        let mut out = WheelsetForces::default();
+        let loads = self.evaluate_impl(pose, motion, spin_up_torque, spin_guess, Some(&mut out))?;
+        out.force = loads.force;
+        out.moment = loads.moment;
+        out.spin_speed = loads.spin_speed;
+        for (w, l) in out.wheels.iter_mut().zip(loads.wheels) {
+            w.lateral = l.lateral;
+            w.vertical = l.vertical;
+            w.loaded_points = l.loaded_points;
+        }
+        Ok(out)
+    }
+
+    /// [`Self::evaluate`] for the step loop: the same forces, moment, Y, Q and spin speed, bit
+    /// for bit (the same arithmetic in the same order), without the per-point details.
+    pub fn evaluate_loads(
+        &self,
+        pose: &WheelsetPose,
+        motion: &WheelsetMotion,
+        spin_up_torque: f64,
+        spin_guess: f64,
+    ) -> Result<WheelsetLoads, ContactError> {
+        self.evaluate_impl(pose, motion, spin_up_torque, spin_guess, None)
+    }
+
+    /// Both evaluations: `details` receives each point's results when given (the full path);
+    /// inlined into each caller, so the lean path's `None` removes the detail code.
+    #[inline(always)]
+    fn evaluate_impl(
+        &self,
+        pose: &WheelsetPose,
+        motion: &WheelsetMotion,
+        spin_up_torque: f64,
+        spin_guess: f64,
+        mut details: Option<&mut WheelsetForces>,
+    ) -> Result<WheelsetLoads, ContactError> {
         for (name, value) in [
             ("pose.y", pose.y),
             ("pose.z", pose.z),
@@ -387,7 +465,7 @@ impl WheelsetContactModel {
         };
         check_motion(&motion)?;
         let c = self.lookup(pose.y, pose.yaw)?;
-        let mut out = WheelsetForces::default();
+        let mut out = WheelsetLoads::default();
         let mut kin = [ContactPointKinematics {
             side: WheelSide::Left,
             lateral_position: 0.0,
@@ -423,13 +501,17 @@ impl WheelsetContactModel {
                 Side::Left => WheelSide::Left,
                 Side::Right => WheelSide::Right,
             };
-            out.wheels[w].count = wheel.count;
+            if let Some(d) = details.as_deref_mut() {
+                d.wheels[w].count = wheel.count;
+            }
             for (k, p) in wheel.points().iter().enumerate() {
                 let approach = c.approach_after(side, p, &change);
-                let slot = &mut out.wheels[w].points[k];
-                slot.approach = approach;
-                slot.gap = p.gap;
-                slot.contact_angle = p.contact_angle;
+                if let Some(d) = details.as_deref_mut() {
+                    let slot = &mut d.wheels[w].points[k];
+                    slot.approach = approach;
+                    slot.gap = p.gap;
+                    slot.contact_angle = p.contact_angle;
+                }
                 if approach.is_nan() {
                     return Err(ContactError::NotFinite {
                         name: "normal approach",
@@ -469,8 +551,11 @@ impl WheelsetContactModel {
                 let normal = (h.normal_force + self.normal_damping * approach_rate).max(0.0);
                 kin[n_loaded].normal_force = normal;
                 owner[n_loaded] = (w, k);
-                slot.normal_force = normal;
-                slot.semi_axes = [h.a, h.b];
+                if let Some(d) = details.as_deref_mut() {
+                    let slot = &mut d.wheels[w].points[k];
+                    slot.normal_force = normal;
+                    slot.semi_axes = [h.a, h.b];
+                }
                 n_loaded += 1;
             }
         }
@@ -515,12 +600,14 @@ impl WheelsetContactModel {
             wheel.vertical += force[2];
             // toward the track centre: -y on the left wheel, +y on the right
             wheel.lateral += if w == 0 { -force[1] } else { force[1] };
-            let slot = &mut wheel.points[k];
-            slot.position = position;
-            slot.creepages = pf[i].creepages;
-            slot.creep = pf[i].forces;
-            slot.force = force;
-            slot.spin_moment = spin_moment;
+            if let Some(d) = details.as_deref_mut() {
+                let slot = &mut d.wheels[w].points[k];
+                slot.position = position;
+                slot.creepages = pf[i].creepages;
+                slot.creep = pf[i].forces;
+                slot.force = force;
+                slot.spin_moment = spin_moment;
+            }
         }
         Ok(out)
     }

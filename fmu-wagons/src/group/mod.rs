@@ -29,7 +29,8 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::contact::creep::WheelsetMotion;
 use crate::contact::wheelset::{
-    ContactError, ContactSettings, WheelsetContactModel, WheelsetForces, WheelsetPose,
+    ContactError, ContactSettings, WheelsetContactModel, WheelsetForces, WheelsetLoads,
+    WheelsetPose,
 };
 use crate::data::WagonData;
 use crate::dynamics::body::{slot, BodyKinematics, Joint};
@@ -241,8 +242,9 @@ pub struct WagonGroup {
     coords: Vec<[f64; 6]>,
     force: Vec<Vector3<f64>>,
     moment: Vec<Vector3<f64>>,
-    /// Per wheelset, the rail forces of the last evaluation.
-    pub wheel_forces: Vec<WheelsetForces>,
+    /// Per wheelset, the rail forces of the last evaluation (the points' details:
+    /// [`Self::wheelset_contact_details`]).
+    pub wheel_forces: Vec<WheelsetLoads>,
     /// Coupler forces inside the group of the last evaluation (front to rear: 119, 118, 117), N.
     pub coupler_forces: [f64; WAGONS - 1],
 }
@@ -463,7 +465,7 @@ impl WagonGroup {
             coords: vec![[0.0; 6]; n_bodies],
             force: vec![Vector3::zeros(); n_bodies],
             moment: vec![Vector3::zeros(); n_bodies],
-            wheel_forces: vec![WheelsetForces::default(); WHEELSETS],
+            wheel_forces: vec![WheelsetLoads::default(); WHEELSETS],
             coupler_forces: [0.0; WAGONS - 1],
             bodies,
             rest: None,
@@ -904,40 +906,65 @@ impl WagonGroup {
         }
     }
 
+    /// Wheelset `k`'s contact inputs of the current evaluation: its pose, motion, spin-up
+    /// torque and spin guess (what the contact stage passes to the contact model).
+    fn contact_inputs(&self, k: usize) -> (WheelsetPose, WheelsetMotion, f64, f64) {
+        let ws = self.wheelsets[k];
+        let kin = &self.kin[ws.body];
+        // The pose is the wheelset's own coordinates (offsets in its frame, R_b = Rz(yaw)
+        // Rx(roll)): taken as they are, not recovered from the global pose.
+        let q6 = &self.coords[ws.body];
+        let p = Vector3::new(0.0, q6[slot::Y], q6[slot::Z]);
+        let (roll, yaw) = (q6[slot::ROLL], q6[slot::YAW]);
+        let pose = WheelsetPose {
+            y: p.y,
+            z: p.z,
+            roll,
+            yaw,
+        };
+        let v = kin.track_velocity();
+        let w = kin.track_angular_velocity();
+        // Velocities relative to the rails: the frame's roll about the centreline (the
+        // cant ramp, s' Omega_x) carries the rails with it, so it changes neither the
+        // approach nor the slip. The forward speed and the yaw rate stay absolute: the
+        // rails do not move along or turn with the wheelset (the creepage's V kappa).
+        let roll_frame = kin.s_rate * kin.frame.omega.x;
+        let motion = WheelsetMotion {
+            forward_speed: v.x,
+            lateral_velocity: v.y + roll_frame * p.z,
+            vertical_velocity: v.z - roll_frame * p.y,
+            yaw,
+            yaw_rate: w.z,
+            roll,
+            roll_rate: w.x - roll_frame,
+        };
+        let torque = self.spin_inertia * ws.accel / self.rolling_radius;
+        (pose, motion, torque, ws.spin)
+    }
+
+    /// Every point's results (position, approach, creepages, ...) of wheelset `k` at the last
+    /// evaluation's inputs: the contact model's full evaluation, with the same spin-up torque
+    /// fallback as the contact stage (its forces, Y, Q and spin equal
+    /// [`Self::wheel_forces`]`[k]`). Call it after [`Self::evaluate`].
+    pub fn wheelset_contact_details(&self, k: usize) -> Result<WheelsetForces, ContactError> {
+        let (pose, motion, torque, spin) = self.contact_inputs(k);
+        match self.contact.evaluate(&pose, &motion, torque, spin) {
+            Err(ContactError::Creep(crate::contact::creep::CreepError::Spin(_)))
+                if torque != 0.0 =>
+            {
+                self.contact.evaluate(&pose, &motion, 0.0, spin)
+            }
+            r => r,
+        }
+    }
+
     /// Stage 3: wheel-rail contact.
     fn contact(&mut self, t: f64) -> Result<(), GroupError> {
         for k in 0..self.wheelsets.len() {
             let ws = self.wheelsets[k];
-            let kin = &self.kin[ws.body];
-            // The pose is the wheelset's own coordinates (offsets in its frame, R_b = Rz(yaw)
-            // Rx(roll)): taken as they are, not recovered from the global pose.
-            let q6 = &self.coords[ws.body];
-            let p = Vector3::new(0.0, q6[slot::Y], q6[slot::Z]);
-            let (roll, yaw) = (q6[slot::ROLL], q6[slot::YAW]);
-            let pose = WheelsetPose {
-                y: p.y,
-                z: p.z,
-                roll,
-                yaw,
-            };
-            let v = kin.track_velocity();
-            let w = kin.track_angular_velocity();
-            // Velocities relative to the rails: the frame's roll about the centreline (the
-            // cant ramp, s' Omega_x) carries the rails with it, so it changes neither the
-            // approach nor the slip. The forward speed and the yaw rate stay absolute: the
-            // rails do not move along or turn with the wheelset (the creepage's V kappa).
-            let roll_frame = kin.s_rate * kin.frame.omega.x;
-            let motion = WheelsetMotion {
-                forward_speed: v.x,
-                lateral_velocity: v.y + roll_frame * p.z,
-                vertical_velocity: v.z - roll_frame * p.y,
-                yaw,
-                yaw_rate: w.z,
-                roll,
-                roll_rate: w.x - roll_frame,
-            };
-            let torque = self.spin_inertia * ws.accel / self.rolling_radius;
-            let r = match self.contact.evaluate(&pose, &motion, torque, ws.spin) {
+            let (pose, motion, torque, spin) = self.contact_inputs(k);
+            // the lean evaluation: the step loop reads no point details
+            let r = match self.contact.evaluate_loads(&pose, &motion, torque, spin) {
                 Ok(r) => r,
                 // A lightly loaded wheelset whose adhesion cannot spin it up with the train
                 // (a wheel unloading in flange contact): it slips, and the spin-up torque,
@@ -947,7 +974,7 @@ impl WagonGroup {
                     if torque != 0.0 =>
                 {
                     self.contact
-                        .evaluate(&pose, &motion, 0.0, ws.spin)
+                        .evaluate_loads(&pose, &motion, 0.0, spin)
                         .map_err(|e| self.contact_error(k, t, e))?
                 }
                 Err(e) => return Err(self.contact_error(k, t, e)),
