@@ -296,40 +296,13 @@ impl WheelsetContact {
     /// The change from this rigid pose to height `z` and roll `roll`, for
     /// [`Self::approach_after`] (the trigonometry of the pose once for all points).
     pub fn pose_change(&self, z: f64, roll: f64) -> PoseChange {
-        let (sp, cp) = crate::angle::sin_cos(self.yaw);
-        let (sa, ca) = crate::angle::sin_cos(roll - self.roll);
-        PoseChange {
-            axis: [cp, sp, 0.0],
-            sin: sa,
-            one_minus_cos: 1.0 - ca,
-            dz: z - self.z,
-        }
+        pose_change(self.yaw, self.roll, self.z, z, roll)
     }
 
     /// [`Self::normal_approach`] with the pose change computed once.
     pub fn approach_after(&self, side: Side, point: &ContactPoint, change: &PoseChange) -> f64 {
-        let sigma = side.sigma();
-        let (sd, cd) = point.contact_angle.sin_cos();
-        let n = [0.0, -sigma * sd, cd];
         let rho = [point.x, point.y - self.y, point.z - self.z];
-        let u = change.axis;
-        // Rodrigues: Rot(u, a) rho - rho = sin a (u x rho) + (1 - cos a) u x (u x rho)
-        let uxr = [
-            u[1] * rho[2] - u[2] * rho[1],
-            u[2] * rho[0] - u[0] * rho[2],
-            u[0] * rho[1] - u[1] * rho[0],
-        ];
-        let uxuxr = [
-            u[1] * uxr[2] - u[2] * uxr[1],
-            u[2] * uxr[0] - u[0] * uxr[2],
-            u[0] * uxr[1] - u[1] * uxr[0],
-        ];
-        let mut dp = [0.0; 3];
-        for k in 0..3 {
-            dp[k] = change.sin * uxr[k] + change.one_minus_cos * uxuxr[k];
-        }
-        dp[2] += change.dz;
-        -(point.gap * cd + dp[1] * n[1] + dp[2] * n[2])
+        approach_after(side, point.contact_angle, point.gap, rho, change)
     }
 
     /// Rolling-radius difference left minus right of the touching ([`WheelContact::primary`])
@@ -1196,13 +1169,247 @@ pub struct ContactTable {
     max_gap: f64,
 }
 
-/// A point of one wheel collected from the corner nodes during interpolation.
+/// A point of one wheel collected from the corner nodes during interpolation (`P`: the
+/// fields summed, all of a [`ContactPoint`] or only the step loop's [`LeanPoint`]).
 #[derive(Clone, Copy, Default)]
-struct Cluster {
+struct Cluster<P> {
     s_ref: f64,
-    sum: ContactPoint,
+    sum: P,
     weight: f64,
     corners: u8,
+}
+
+/// What the interpolation sums of each point: `self += w p` over the corners, then the mean.
+trait PointSum: Copy + Default {
+    /// `self += w p` for the fields it holds.
+    fn add_weighted(&mut self, p: &ContactPoint, w: f64);
+    /// `0 + f self`, field by field (the mean of a sum at `f` = 1 / weight).
+    fn scaled(&self, f: f64) -> Self;
+    fn gap(&self) -> f64;
+    fn set_gap(&mut self, gap: f64);
+    fn s_wheel(&self) -> f64;
+}
+
+impl PointSum for ContactPoint {
+    #[inline]
+    fn add_weighted(&mut self, p: &ContactPoint, w: f64) {
+        self.accumulate(p, w);
+    }
+    #[inline]
+    fn scaled(&self, f: f64) -> Self {
+        let mut p = *self;
+        p.scale(f);
+        p
+    }
+    #[inline]
+    fn gap(&self) -> f64 {
+        self.gap
+    }
+    #[inline]
+    fn set_gap(&mut self, gap: f64) {
+        self.gap = gap;
+    }
+    #[inline]
+    fn s_wheel(&self) -> f64 {
+        self.s_wheel
+    }
+}
+
+/// The fields of a [`ContactPoint`] that the wheelset model's step loop reads, as
+/// [`ContactTable::lookup_lean`] interpolates them (the same arithmetic as
+/// [`ContactTable::lookup`] on these fields, so the two agree bit for bit). See
+/// [`ContactPoint`] for each field.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LeanPoint {
+    pub gap: f64,
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+    pub s_wheel: f64,
+    pub contact_angle: f64,
+    pub rolling_radius: f64,
+    pub axle_lateral_position: f64,
+    pub lead_angle: f64,
+    pub axle_contact_angle: f64,
+    pub normal_shape: [f64; 4],
+}
+
+impl From<&ContactPoint> for LeanPoint {
+    fn from(p: &ContactPoint) -> Self {
+        LeanPoint {
+            gap: p.gap,
+            x: p.x,
+            y: p.y,
+            z: p.z,
+            s_wheel: p.s_wheel,
+            contact_angle: p.contact_angle,
+            rolling_radius: p.rolling_radius,
+            axle_lateral_position: p.axle_lateral_position,
+            lead_angle: p.lead_angle,
+            axle_contact_angle: p.axle_contact_angle,
+            normal_shape: p.normal_shape,
+        }
+    }
+}
+
+impl From<&WheelsetContact> for LeanContact {
+    /// The step loop's fields of a full lookup (or a solved node).
+    fn from(c: &WheelsetContact) -> Self {
+        let wheel = |w: &WheelContact| LeanWheel {
+            count: w.count,
+            points: [(&w.points[0]).into(), (&w.points[1]).into()],
+        };
+        LeanContact {
+            y: c.y,
+            yaw: c.yaw,
+            roll: c.roll,
+            z: c.z,
+            left: wheel(&c.left),
+            right: wheel(&c.right),
+        }
+    }
+}
+
+impl PointSum for LeanPoint {
+    #[inline]
+    fn add_weighted(&mut self, p: &ContactPoint, w: f64) {
+        self.gap += w * p.gap;
+        self.x += w * p.x;
+        self.y += w * p.y;
+        self.z += w * p.z;
+        self.s_wheel += w * p.s_wheel;
+        self.contact_angle += w * p.contact_angle;
+        self.rolling_radius += w * p.rolling_radius;
+        self.axle_lateral_position += w * p.axle_lateral_position;
+        self.lead_angle += w * p.lead_angle;
+        self.axle_contact_angle += w * p.axle_contact_angle;
+        for k in 0..4 {
+            self.normal_shape[k] += w * p.normal_shape[k];
+        }
+    }
+    #[inline]
+    fn scaled(&self, f: f64) -> Self {
+        // 0 + f x as ContactPoint::scale (keeps the sign of zero the same)
+        let m = |x: f64| 0.0 + f * x;
+        LeanPoint {
+            gap: m(self.gap),
+            x: m(self.x),
+            y: m(self.y),
+            z: m(self.z),
+            s_wheel: m(self.s_wheel),
+            contact_angle: m(self.contact_angle),
+            rolling_radius: m(self.rolling_radius),
+            axle_lateral_position: m(self.axle_lateral_position),
+            lead_angle: m(self.lead_angle),
+            axle_contact_angle: m(self.axle_contact_angle),
+            normal_shape: self.normal_shape.map(m),
+        }
+    }
+    #[inline]
+    fn gap(&self) -> f64 {
+        self.gap
+    }
+    #[inline]
+    fn set_gap(&mut self, gap: f64) {
+        self.gap = gap;
+    }
+    #[inline]
+    fn s_wheel(&self) -> f64 {
+        self.s_wheel
+    }
+}
+
+/// One wheel's points of [`ContactTable::lookup_lean`]: `count` valid, ordered as
+/// [`WheelContact`]'s.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LeanWheel {
+    pub count: usize,
+    pub points: [LeanPoint; 2],
+}
+
+impl LeanWheel {
+    /// The valid points.
+    pub fn points(&self) -> &[LeanPoint] {
+        &self.points[..self.count]
+    }
+}
+
+/// [`WheelsetContact`] as [`ContactTable::lookup_lean`] gives it: the rigid pose and each
+/// wheel's [`LeanPoint`]s.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LeanContact {
+    pub y: f64,
+    pub yaw: f64,
+    pub roll: f64,
+    pub z: f64,
+    pub left: LeanWheel,
+    pub right: LeanWheel,
+}
+
+impl LeanContact {
+    pub fn wheel(&self, side: Side) -> &LeanWheel {
+        match side {
+            Side::Left => &self.left,
+            Side::Right => &self.right,
+        }
+    }
+
+    /// As [`WheelsetContact::pose_change`].
+    pub fn pose_change(&self, z: f64, roll: f64) -> PoseChange {
+        pose_change(self.yaw, self.roll, self.z, z, roll)
+    }
+
+    /// As [`WheelsetContact::approach_after`] (the same arithmetic).
+    pub fn approach_after(&self, side: Side, point: &LeanPoint, change: &PoseChange) -> f64 {
+        let rho = [point.x, point.y - self.y, point.z - self.z];
+        approach_after(side, point.contact_angle, point.gap, rho, change)
+    }
+}
+
+/// [`WheelsetContact::pose_change`] from a rigid pose's yaw, roll and height.
+#[inline]
+fn pose_change(yaw: f64, rigid_roll: f64, rigid_z: f64, z: f64, roll: f64) -> PoseChange {
+    let (sp, cp) = crate::angle::sin_cos(yaw);
+    let (sa, ca) = crate::angle::sin_cos(roll - rigid_roll);
+    PoseChange {
+        axis: [cp, sp, 0.0],
+        sin: sa,
+        one_minus_cos: 1.0 - ca,
+        dz: z - rigid_z,
+    }
+}
+
+/// [`WheelsetContact::approach_after`] of a point with contact angle `contact_angle`, gap
+/// `gap` and offset `rho` from the rigid pose's wheelset centre.
+#[inline]
+fn approach_after(
+    side: Side,
+    contact_angle: f64,
+    gap: f64,
+    rho: [f64; 3],
+    change: &PoseChange,
+) -> f64 {
+    let sigma = side.sigma();
+    let (sd, cd) = contact_angle.sin_cos();
+    let n = [0.0, -sigma * sd, cd];
+    let u = change.axis;
+    // Rodrigues: Rot(u, a) rho - rho = sin a (u x rho) + (1 - cos a) u x (u x rho)
+    let uxr = [
+        u[1] * rho[2] - u[2] * rho[1],
+        u[2] * rho[0] - u[0] * rho[2],
+        u[0] * rho[1] - u[1] * rho[0],
+    ];
+    let uxuxr = [
+        u[1] * uxr[2] - u[2] * uxr[1],
+        u[2] * uxr[0] - u[0] * uxr[2],
+        u[0] * uxr[1] - u[1] * uxr[0],
+    ];
+    let mut dp = [0.0; 3];
+    for k in 0..3 {
+        dp[k] = change.sin * uxr[k] + change.one_minus_cos * uxuxr[k];
+    }
+    dp[2] += change.dz;
+    -(gap * cd + dp[1] * n[1] + dp[2] * n[2])
 }
 
 impl ContactTable {
@@ -1427,21 +1634,42 @@ impl ContactTable {
     /// or beyond the flange-climb limit (interpolated linearly between the yaw rows), an error:
     /// never a clamped value.
     pub fn lookup(&self, y: f64, yaw: f64) -> Result<WheelsetContact, LookupError> {
-        self.lookup_impl::<false>(y, yaw)
+        let (roll, z, [left, right]) = self.lookup_impl::<ContactPoint>(y, yaw)?;
+        let wheel = |(count, points)| WheelContact { count, points };
+        Ok(WheelsetContact {
+            y,
+            yaw,
+            roll,
+            z,
+            left: wheel(left),
+            right: wheel(right),
+        })
     }
 
     /// As [`Self::lookup`], interpolating only what the wheelset model's step loop reads of each
     /// point (`gap`, `x`, `y`, `z`, `s_wheel`, `contact_angle`, `rolling_radius`, the
     /// wheelset-frame angles and `normal_shape`); the other point fields are 0.
-    pub(crate) fn lookup_lean(&self, y: f64, yaw: f64) -> Result<WheelsetContact, LookupError> {
-        self.lookup_impl::<true>(y, yaw)
+    pub fn lookup_lean(&self, y: f64, yaw: f64) -> Result<LeanContact, LookupError> {
+        let (roll, z, [left, right]) = self.lookup_impl::<LeanPoint>(y, yaw)?;
+        let wheel = |(count, points)| LeanWheel { count, points };
+        Ok(LeanContact {
+            y,
+            yaw,
+            roll,
+            z,
+            left: wheel(left),
+            right: wheel(right),
+        })
     }
 
-    fn lookup_impl<const LEAN: bool>(
+    /// Roll, height and per wheel [left, right] the interpolated points (count, points).
+    #[inline]
+    #[allow(clippy::type_complexity)]
+    fn lookup_impl<P: PointSum>(
         &self,
         y: f64,
         yaw: f64,
-    ) -> Result<WheelsetContact, LookupError> {
+    ) -> Result<(f64, f64, [(usize, [P; 2]); 2]), LookupError> {
         let s = &self.settings;
         for (name, value) in [("y", y), ("yaw", yaw)] {
             if !value.is_finite() {
@@ -1535,32 +1763,28 @@ impl ContactTable {
             }
         }
         let corners = &corners[..nc];
-        let mut out = WheelsetContact {
-            y,
-            yaw,
-            ..Default::default()
-        };
-        out.roll = corners.iter().map(|(n, w)| n.roll * w).sum();
-        out.z = corners.iter().map(|(n, w)| n.z * w).sum();
-        for side in [Side::Left, Side::Right] {
-            let wheel = self.interpolate_wheel::<LEAN>(side, corners);
-            match side {
-                Side::Left => out.left = wheel,
-                Side::Right => out.right = wheel,
-            }
-        }
-        Ok(out)
+        let roll = corners.iter().map(|(n, w)| n.roll * w).sum();
+        let z = corners.iter().map(|(n, w)| n.z * w).sum();
+        Ok((
+            roll,
+            z,
+            [
+                self.interpolate_wheel::<P>(Side::Left, corners),
+                self.interpolate_wheel::<P>(Side::Right, corners),
+            ],
+        ))
     }
 
     /// One wheel's points from the corner nodes (see [`Self::lookup`]).
-    fn interpolate_wheel<const LEAN: bool>(
+    #[inline]
+    fn interpolate_wheel<P: PointSum>(
         &self,
         side: Side,
         corners: &[(&WheelsetContact, f64)],
-    ) -> WheelContact {
+    ) -> (usize, [P; 2]) {
         const MAX_CLUSTERS: usize = 4;
         let jump = self.settings.jump;
-        let mut clusters = [Cluster::default(); MAX_CLUSTERS];
+        let mut clusters = [Cluster::<P>::default(); MAX_CLUSTERS];
         let mut n = 0;
         // The corners' touching gaps, interpolated: what the wheel's smallest gap must be.
         let mut touching = 0.0;
@@ -1598,11 +1822,7 @@ impl ContactTable {
                     None => continue,
                 };
                 let c = &mut clusters[k];
-                if LEAN {
-                    c.sum.accumulate_lean(p, *w);
-                } else {
-                    c.sum.accumulate(p, *w);
-                }
+                c.sum.add_weighted(p, *w);
                 c.weight += w;
                 c.corners |= bit;
             }
@@ -1610,7 +1830,7 @@ impl ContactTable {
         // the interpolated points: mean over the corners holding them, the gap with max_gap at
         // the others; drop those without weight (present only at zero-weight corners)
         // keep the two smallest gaps (a third point would need three minima within max_gap)
-        let raw_gap = |c: &Cluster| c.sum.gap + (1.0 - c.weight).max(0.0) * self.max_gap;
+        let raw_gap = |c: &Cluster<P>| c.sum.gap() + (1.0 - c.weight).max(0.0) * self.max_gap;
         let (mut first, mut second): (Option<usize>, Option<usize>) = (None, None);
         for (k, c) in clusters[..n].iter().enumerate() {
             if c.weight <= 0.0 {
@@ -1632,33 +1852,27 @@ impl ContactTable {
         // gap. (The excess is zero wherever a point touches at every corner.)
         let excess = first.map_or(0.0, |f| (raw_gap(&clusters[f]) - touching).max(0.0));
         let gap_of =
-            |c: &Cluster| raw_gap(c) - excess.min((1.0 - c.weight).max(0.0) * self.max_gap);
+            |c: &Cluster<P>| raw_gap(c) - excess.min((1.0 - c.weight).max(0.0) * self.max_gap);
         let point = |k: usize| {
             let c = &clusters[k];
-            let mut p = c.sum;
-            if LEAN {
-                p = ContactPoint::default();
-                p.accumulate_lean(&c.sum, 1.0 / c.weight);
-            } else {
-                p.scale(1.0 / c.weight);
-            }
-            p.gap = gap_of(c);
+            let mut p = c.sum.scaled(1.0 / c.weight);
+            p.set_gap(gap_of(c));
             p
         };
-        let mut wheel = WheelContact::default();
+        let mut points = [P::default(); 2];
+        let mut count = 0;
         if let Some(f) = first {
-            wheel.points[0] = point(f);
-            wheel.count = 1;
+            points[0] = point(f);
+            count = 1;
         }
         if let Some(f) = second {
-            wheel.points[1] = point(f);
-            wheel.count = 2;
+            points[1] = point(f);
+            count = 2;
         }
-        let count = wheel.count;
-        if count == 2 && wheel.points[1].s_wheel > wheel.points[0].s_wheel {
-            wheel.points.swap(0, 1);
+        if count == 2 && points[1].s_wheel() > points[0].s_wheel() {
+            points.swap(0, 1);
         }
-        wheel
+        (count, points)
     }
 }
 
@@ -1691,23 +1905,6 @@ impl ContactPoint {
     /// `self += w p`, field by field.
     fn accumulate(&mut self, p: &ContactPoint, w: f64) {
         *self = std::mem::take(self).add_scaled(p, w);
-    }
-
-    /// `self += w p` for the fields of [`ContactTable::lookup_lean`].
-    fn accumulate_lean(&mut self, p: &ContactPoint, w: f64) {
-        self.gap += w * p.gap;
-        self.x += w * p.x;
-        self.y += w * p.y;
-        self.z += w * p.z;
-        self.s_wheel += w * p.s_wheel;
-        self.contact_angle += w * p.contact_angle;
-        self.rolling_radius += w * p.rolling_radius;
-        self.axle_lateral_position += w * p.axle_lateral_position;
-        self.lead_angle += w * p.lead_angle;
-        self.axle_contact_angle += w * p.axle_contact_angle;
-        for k in 0..4 {
-            self.normal_shape[k] += w * p.normal_shape[k];
-        }
     }
 
     /// `self *= f`, field by field.

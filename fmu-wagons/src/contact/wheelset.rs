@@ -36,8 +36,8 @@ use super::creep::{
     PointForces, WheelSide, WheelsetMotion, MAX_POINTS,
 };
 use super::geometry::{
-    ContactTable, GeometryError, LookupError, SearchSettings, Side, TableSettings, TrackWheelset,
-    WheelsetContact, WheelsetGeometry,
+    ContactTable, GeometryError, LeanContact, LookupError, SearchSettings, Side, TableSettings,
+    TrackWheelset, WheelsetGeometry,
 };
 use super::hertz::{ContactModulus, HertzError, HertzShape, RelativeCurvatures};
 use super::profile::{read_profile, ProfileError};
@@ -425,7 +425,8 @@ impl WheelsetContactModel {
     }
 
     /// [`Self::evaluate`] for the step loop: the same forces, moment, Y, Q and spin speed, bit
-    /// for bit (the same arithmetic in the same order), without the per-point details.
+    /// for bit (the same arithmetic in the same order), without the per-point details and from
+    /// the lean table lookup ([`ContactTable::lookup_lean`]: only the fields it reads).
     pub fn evaluate_loads(
         &self,
         pose: &WheelsetPose,
@@ -464,7 +465,7 @@ impl WheelsetContactModel {
             ..*motion
         };
         check_motion(&motion)?;
-        let c = self.lookup(pose.y, pose.yaw)?;
+        let c = self.lookup(pose.y, pose.yaw, details.is_some())?;
         let mut out = WheelsetLoads::default();
         let mut kin = [ContactPointKinematics {
             side: WheelSide::Left,
@@ -617,10 +618,18 @@ impl WheelsetContactModel {
         self.normal_damping
     }
 
-    /// The rigid contact geometry at (y, yaw): the table's errors with the pose's names.
-    fn lookup(&self, y: f64, yaw: f64) -> Result<WheelsetContact, ContactError> {
+    /// The rigid contact geometry at (y, yaw): the table's errors with the pose's names. `full`:
+    /// from the full lookup (every field interpolated, then the step loop's taken), else the
+    /// lean one (only those fields; the same values bit for bit, which a test checks).
+    #[inline(always)]
+    fn lookup(&self, y: f64, yaw: f64, full: bool) -> Result<LeanContact, ContactError> {
         let name = |n: &'static str| if n == "y" { "pose.y" } else { "pose.yaw" };
-        self.table.lookup_lean(y, yaw).map_err(|e| match e {
+        let c = if full {
+            self.table.lookup(y, yaw).map(|c| LeanContact::from(&c))
+        } else {
+            self.table.lookup_lean(y, yaw)
+        };
+        c.map_err(|e| match e {
             LookupError::NotFinite { name: n, value } => ContactError::NotFinite {
                 name: name(n),
                 value,
