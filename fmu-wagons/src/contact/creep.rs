@@ -1111,8 +1111,29 @@ pub(crate) fn wheel_point_angles(
 
 /// Track axes → wheelset axes: `R^T`.
 fn rotate_to_wheelset(m: &WheelsetMotion, v: V3) -> V3 {
-    let (sr, cr) = crate::angle::sin_cos(m.roll);
-    let (sp, cp) = crate::angle::sin_cos(m.yaw);
+    rotate_to_wheelset_trig(&AttitudeTrig::of(m), v)
+}
+
+/// `(sin, cos)` of a wheelset motion's roll and yaw ([`crate::angle::sin_cos`]), computed once
+/// by the caller that has them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct AttitudeTrig {
+    pub roll: (f64, f64),
+    pub yaw: (f64, f64),
+}
+
+impl AttitudeTrig {
+    pub(crate) fn of(m: &WheelsetMotion) -> Self {
+        Self {
+            roll: crate::angle::sin_cos(m.roll),
+            yaw: crate::angle::sin_cos(m.yaw),
+        }
+    }
+}
+
+#[inline]
+fn rotate_to_wheelset_trig(t: &AttitudeTrig, v: V3) -> V3 {
+    let ((sr, cr), (sp, cp)) = (t.roll, t.yaw);
     let w = [cp * v[0] + sp * v[1], -sp * v[0] + cp * v[1], v[2]];
     [w[0], cr * w[1] + sr * w[2], -sr * w[1] + cr * w[2]]
 }
@@ -1162,15 +1183,21 @@ struct MotionInWheelset {
 
 impl MotionInWheelset {
     fn new(motion: &WheelsetMotion, v_min: f64) -> Self {
-        let v = rotate_to_wheelset(
-            motion,
+        Self::with_trig(motion, v_min, &AttitudeTrig::of(motion))
+    }
+
+    /// [`Self::new`] with the attitude's trigonometry at hand (`trig` of `motion`).
+    #[inline]
+    fn with_trig(motion: &WheelsetMotion, v_min: f64, trig: &AttitudeTrig) -> Self {
+        let v = rotate_to_wheelset_trig(
+            trig,
             [
                 motion.forward_speed,
                 motion.lateral_velocity,
                 motion.vertical_velocity,
             ],
         );
-        let (sr, cr) = crate::angle::sin_cos(motion.roll);
+        let (sr, cr) = trig.roll;
         // ω in wheelset axes without the spin: roll rate about x', yaw rate about track z.
         let omega0 = [motion.roll_rate, motion.yaw_rate * sr, motion.yaw_rate * cr];
         Self {
@@ -1360,10 +1387,13 @@ pub fn solve_spin_speed_near(
 }
 
 /// [`solve_spin_speed_near`] with each point's [`ContactPointKinematics::frame_and_position`]
-/// already at hand (`geometry[i]` of `points[i]`; the wheelset model computes them once).
+/// already at hand (`geometry[i]` of `points[i]`; the wheelset model computes them once), and
+/// the motion's attitude trigonometry (`trig` of `motion`).
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn solve_spin_speed_near_with(
     points: &[ContactPointKinematics],
     geometry: &[(ContactFrame, V3)],
+    trig: &AttitudeTrig,
     motion: &WheelsetMotion,
     spin_up_torque: f64,
     model: &CreepModel,
@@ -1373,7 +1403,7 @@ pub(crate) fn solve_spin_speed_near_with(
     let guess = guess.is_finite().then_some(guess);
     solve_spin_impl(
         points,
-        Some(geometry),
+        Some((geometry, trig)),
         motion,
         spin_up_torque,
         model,
@@ -1384,7 +1414,7 @@ pub(crate) fn solve_spin_speed_near_with(
 
 fn solve_spin_impl(
     points: &[ContactPointKinematics],
-    geometry: Option<&[(ContactFrame, V3)]>,
+    geometry: Option<(&[(ContactFrame, V3)], &AttitudeTrig)>,
     motion: &WheelsetMotion,
     spin_up_torque: f64,
     model: &CreepModel,
@@ -1392,7 +1422,7 @@ fn solve_spin_impl(
     out: &mut [PointForces],
 ) -> Result<SpinSolution, CreepError> {
     let n = points.len();
-    if n == 0 || n > MAX_POINTS || out.len() != n || geometry.is_some_and(|g| g.len() != n) {
+    if n == 0 || n > MAX_POINTS || out.len() != n || geometry.is_some_and(|g| g.0.len() != n) {
         return Err(CreepError::Input {
             name: "contact points",
             value: n as f64,
@@ -1428,10 +1458,13 @@ fn solve_spin_impl(
     let is_polach = model.law == CreepLaw::Polach;
     let (mut w_lo, mut w_hi) = (f64::INFINITY, f64::NEG_INFINITY);
     let mut any_load = false;
-    let motion_w = MotionInWheelset::new(motion, model.v_min);
+    let motion_w = match geometry {
+        Some((_, trig)) => MotionInWheelset::with_trig(motion, model.v_min, trig),
+        None => MotionInWheelset::new(motion, model.v_min),
+    };
     for (i, p) in points.iter().enumerate() {
         let (frame, rho) = match geometry {
-            Some(g) => g[i],
+            Some((g, _)) => g[i],
             None => p.frame_and_position(),
         };
         let (b0, s0) = motion_w.creepage_affine(rho, &frame);
@@ -1536,19 +1569,36 @@ fn solve_spin_impl(
             // steps where the secant needs a probe and two or three; a non-decreasing slope
             // (not expected: the residual decreases in Ω) falls back to the secant below.
             let (mut w0, mut r0, mut d0) = (g, r_guess, rate_guess);
+            let mut r_before = f64::NAN;
             for _ in 0..8 {
                 if !(d0 < 0.0 && d0.is_finite()) {
                     break;
                 }
                 let w1 = w0 - r0 / d0;
-                let (r1, d1) = residual_rate(w1, out, true); // leaves `out` at w1
-                if ((w1 - w0).abs() <= tol || r1.abs() <= torque_tol) && r1.is_finite() {
+                // The slope at w1 is needed only if w1 is not accepted. Accepted for sure: a
+                // step below the tolerance; most likely: a residual that Newton's quadratic
+                // convergence, measured on the last step (r1 ~ r0^3 / r_before^2), puts far
+                // below the torque tolerance. Then w1 is evaluated without the slope (the
+                // forces are the same expressions with or without it) and, if it is not
+                // accepted after all, again with it: the iterates are those of always
+                // computing it.
+                let small_step = (w1 - w0).abs() <= tol;
+                let predicted = (r0 / r_before).powi(2) * r0.abs();
+                let likely = small_step || predicted <= 1e-3 * torque_tol;
+                let (r1, d1) = residual_rate(w1, out, !likely); // leaves `out` at w1
+                if (small_step || r1.abs() <= torque_tol) && r1.is_finite() {
                     return Ok(SpinSolution {
                         spin_speed: w1,
                         residual: r1,
                         evaluations,
                     });
                 }
+                let d1 = if likely {
+                    residual_rate(w1, out, true).1
+                } else {
+                    d1
+                };
+                r_before = r0;
                 (w0, r0, d0) = (w1, r1, d1);
             }
         }

@@ -31,7 +31,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use super::creep::{
-    check_motion, solve_spin_speed_near_with, ContactFrame, ContactMaterial,
+    check_motion, solve_spin_speed_near_with, AttitudeTrig, ContactFrame, ContactMaterial,
     ContactPointKinematics, CreepError, CreepForces, CreepLaw, CreepModel, Creepages, KalkerTable,
     PointForces, WheelSide, WheelsetMotion, MAX_POINTS,
 };
@@ -570,9 +570,15 @@ impl WheelsetContactModel {
             return Ok(out);
         }
         let mut pf = [PointForces::default(); MAX_POINTS];
+        // the motion's yaw and roll are the pose's: their trigonometry as computed above
+        let trig = AttitudeTrig {
+            roll: (sr, cr),
+            yaw: (sp, cp),
+        };
         let sol = solve_spin_speed_near_with(
             &kin[..n_loaded],
             &geometry[..n_loaded],
+            &trig,
             &motion,
             spin_up_torque,
             &self.creep,
