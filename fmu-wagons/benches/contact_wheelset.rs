@@ -1,5 +1,6 @@
 //! Cost of one full wheelset contact evaluation (issue 9 speed target: <= 0.5 us), the
-//! `WheelsetContactModel::evaluate` the multibody model calls, against the same evaluation put
+//! `WheelsetContactModel::evaluate` with every point's details and the lean `evaluate_loads`
+//! the multibody model calls, against the same evaluation put
 //! together from the building blocks as before issue 9 (lookup, approaches, Hertz table per
 //! point, creep kinematics, warm-started spin balance; "baseline"), in one run.
 //! Run: `cargo bench -p fmu-wagons --bench contact_wheelset`.
@@ -120,6 +121,20 @@ fn bench(c: &mut Criterion) {
             black_box(f.force[1] + f.spin_speed)
         })
     });
+    let mut k = 0;
+    c.bench_function(
+        "wheelset evaluate_loads, the step loop's (warm start)",
+        |b| {
+            b.iter(|| {
+                let case = &cases[k % VARIANTS];
+                k += 1;
+                let f = model
+                    .evaluate_loads(black_box(&case.pose), &case.motion, 0.0, case.guess)
+                    .unwrap();
+                black_box(f.force[1] + f.spin_speed)
+            })
+        },
+    );
     let mut k = 0;
     c.bench_function(
         "wheelset baseline from the building blocks (warm start)",
