@@ -294,7 +294,7 @@ pub struct WheelLoads {
 }
 
 /// The rail forces on one wheelset as the step loop needs them: [`WheelsetForces`] without the
-/// per-point details (a tenth of its size, so the step loop neither zeroes nor copies those).
+/// per-point details (an eighth of its size, so the step loop neither zeroes nor copies those).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct WheelsetLoads {
     /// Sum of all rail-on-wheel forces, track axes, N.
