@@ -31,13 +31,13 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use super::creep::{
-    check_motion, solve_spin_speed_near_with, ContactFrame, ContactMaterial,
+    check_motion, solve_spin_speed_near_with, AttitudeTrig, ContactFrame, ContactMaterial,
     ContactPointKinematics, CreepError, CreepForces, CreepLaw, CreepModel, Creepages, KalkerTable,
     PointForces, WheelSide, WheelsetMotion, MAX_POINTS,
 };
 use super::geometry::{
-    ContactTable, GeometryError, LookupError, SearchSettings, Side, TableSettings, TrackWheelset,
-    WheelsetContact, WheelsetGeometry,
+    ContactTable, GeometryError, LeanContact, LookupError, SearchSettings, Side, TableSettings,
+    TrackWheelset, WheelsetGeometry,
 };
 use super::hertz::{ContactModulus, HertzError, HertzShape, RelativeCurvatures};
 use super::profile::{read_profile, ProfileError};
@@ -265,6 +265,48 @@ pub struct WheelsetForces {
     pub spin_speed: f64,
 }
 
+impl WheelsetForces {
+    /// The step loop's share of these results (what [`WheelsetContactModel::evaluate_loads`]
+    /// gives).
+    pub fn loads(&self) -> WheelsetLoads {
+        WheelsetLoads {
+            force: self.force,
+            moment: self.moment,
+            wheels: self.wheels.map(|w| WheelLoads {
+                lateral: w.lateral,
+                vertical: w.vertical,
+                loaded_points: w.loaded_points,
+            }),
+            spin_speed: self.spin_speed,
+        }
+    }
+}
+
+/// One wheel's Y and Q ([`WheelForces`] without its points).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct WheelLoads {
+    /// Y, N (as [`WheelForces::lateral`]).
+    pub lateral: f64,
+    /// Q, N (as [`WheelForces::vertical`]).
+    pub vertical: f64,
+    /// Number of loaded contact points.
+    pub loaded_points: usize,
+}
+
+/// The rail forces on one wheelset as the step loop needs them: [`WheelsetForces`] without the
+/// per-point details (an eighth of its size, so the step loop neither zeroes nor copies those).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct WheelsetLoads {
+    /// Sum of all rail-on-wheel forces, track axes, N.
+    pub force: [f64; 3],
+    /// Their moment about the wheelset centre, track axes, N m.
+    pub moment: [f64; 3],
+    /// Per wheel, [left, right].
+    pub wheels: [WheelLoads; 2],
+    /// Solved spin speed, rad/s (store it as the next guess).
+    pub spin_speed: f64,
+}
+
 /// Everything needed to evaluate one wheelset's contact, built once at start-up from data.
 #[derive(Debug, Clone)]
 pub struct WheelsetContactModel {
@@ -369,6 +411,43 @@ impl WheelsetContactModel {
         spin_up_torque: f64,
         spin_guess: f64,
     ) -> Result<WheelsetForces, ContactError> {
+        let mut out = WheelsetForces::default();
+        let loads = self.evaluate_impl(pose, motion, spin_up_torque, spin_guess, Some(&mut out))?;
+        out.force = loads.force;
+        out.moment = loads.moment;
+        out.spin_speed = loads.spin_speed;
+        for (w, l) in out.wheels.iter_mut().zip(loads.wheels) {
+            w.lateral = l.lateral;
+            w.vertical = l.vertical;
+            w.loaded_points = l.loaded_points;
+        }
+        Ok(out)
+    }
+
+    /// [`Self::evaluate`] for the step loop: the same forces, moment, Y, Q and spin speed, bit
+    /// for bit (the same arithmetic in the same order), without the per-point details and from
+    /// the lean table lookup ([`ContactTable::lookup_lean`]: only the fields it reads).
+    pub fn evaluate_loads(
+        &self,
+        pose: &WheelsetPose,
+        motion: &WheelsetMotion,
+        spin_up_torque: f64,
+        spin_guess: f64,
+    ) -> Result<WheelsetLoads, ContactError> {
+        self.evaluate_impl(pose, motion, spin_up_torque, spin_guess, None)
+    }
+
+    /// Both evaluations: `details` receives each point's results when given (the full path);
+    /// inlined into each caller, so the lean path's `None` removes the detail code.
+    #[inline(always)]
+    fn evaluate_impl(
+        &self,
+        pose: &WheelsetPose,
+        motion: &WheelsetMotion,
+        spin_up_torque: f64,
+        spin_guess: f64,
+        mut details: Option<&mut WheelsetForces>,
+    ) -> Result<WheelsetLoads, ContactError> {
         for (name, value) in [
             ("pose.y", pose.y),
             ("pose.z", pose.z),
@@ -386,8 +465,8 @@ impl WheelsetContactModel {
             ..*motion
         };
         check_motion(&motion)?;
-        let c = self.lookup(pose.y, pose.yaw)?;
-        let mut out = WheelsetForces::default();
+        let c = self.lookup(pose.y, pose.yaw, details.is_some())?;
+        let mut out = WheelsetLoads::default();
         let mut kin = [ContactPointKinematics {
             side: WheelSide::Left,
             lateral_position: 0.0,
@@ -423,13 +502,17 @@ impl WheelsetContactModel {
                 Side::Left => WheelSide::Left,
                 Side::Right => WheelSide::Right,
             };
-            out.wheels[w].count = wheel.count;
+            if let Some(d) = details.as_deref_mut() {
+                d.wheels[w].count = wheel.count;
+            }
             for (k, p) in wheel.points().iter().enumerate() {
                 let approach = c.approach_after(side, p, &change);
-                let slot = &mut out.wheels[w].points[k];
-                slot.approach = approach;
-                slot.gap = p.gap;
-                slot.contact_angle = p.contact_angle;
+                if let Some(d) = details.as_deref_mut() {
+                    let slot = &mut d.wheels[w].points[k];
+                    slot.approach = approach;
+                    slot.gap = p.gap;
+                    slot.contact_angle = p.contact_angle;
+                }
                 if approach.is_nan() {
                     return Err(ContactError::NotFinite {
                         name: "normal approach",
@@ -469,8 +552,11 @@ impl WheelsetContactModel {
                 let normal = (h.normal_force + self.normal_damping * approach_rate).max(0.0);
                 kin[n_loaded].normal_force = normal;
                 owner[n_loaded] = (w, k);
-                slot.normal_force = normal;
-                slot.semi_axes = [h.a, h.b];
+                if let Some(d) = details.as_deref_mut() {
+                    let slot = &mut d.wheels[w].points[k];
+                    slot.normal_force = normal;
+                    slot.semi_axes = [h.a, h.b];
+                }
                 n_loaded += 1;
             }
         }
@@ -484,9 +570,15 @@ impl WheelsetContactModel {
             return Ok(out);
         }
         let mut pf = [PointForces::default(); MAX_POINTS];
+        // the motion's yaw and roll are the pose's: their trigonometry as computed above
+        let trig = AttitudeTrig {
+            roll: (sr, cr),
+            yaw: (sp, cp),
+        };
         let sol = solve_spin_speed_near_with(
             &kin[..n_loaded],
             &geometry[..n_loaded],
+            &trig,
             &motion,
             spin_up_torque,
             &self.creep,
@@ -515,12 +607,14 @@ impl WheelsetContactModel {
             wheel.vertical += force[2];
             // toward the track centre: -y on the left wheel, +y on the right
             wheel.lateral += if w == 0 { -force[1] } else { force[1] };
-            let slot = &mut wheel.points[k];
-            slot.position = position;
-            slot.creepages = pf[i].creepages;
-            slot.creep = pf[i].forces;
-            slot.force = force;
-            slot.spin_moment = spin_moment;
+            if let Some(d) = details.as_deref_mut() {
+                let slot = &mut d.wheels[w].points[k];
+                slot.position = position;
+                slot.creepages = pf[i].creepages;
+                slot.creep = pf[i].forces;
+                slot.force = force;
+                slot.spin_moment = spin_moment;
+            }
         }
         Ok(out)
     }
@@ -530,10 +624,18 @@ impl WheelsetContactModel {
         self.normal_damping
     }
 
-    /// The rigid contact geometry at (y, yaw): the table's errors with the pose's names.
-    fn lookup(&self, y: f64, yaw: f64) -> Result<WheelsetContact, ContactError> {
+    /// The rigid contact geometry at (y, yaw): the table's errors with the pose's names. `full`:
+    /// from the full lookup (every field interpolated, then the step loop's taken), else the
+    /// lean one (only those fields; the same values bit for bit, which a test checks).
+    #[inline(always)]
+    fn lookup(&self, y: f64, yaw: f64, full: bool) -> Result<LeanContact, ContactError> {
         let name = |n: &'static str| if n == "y" { "pose.y" } else { "pose.yaw" };
-        self.table.lookup_lean(y, yaw).map_err(|e| match e {
+        let c = if full {
+            self.table.lookup(y, yaw).map(|c| LeanContact::from(&c))
+        } else {
+            self.table.lookup_lean(y, yaw)
+        };
+        c.map_err(|e| match e {
             LookupError::NotFinite { name: n, value } => ContactError::NotFinite {
                 name: name(n),
                 value,
