@@ -75,6 +75,15 @@ class LogCapture:
         return "\n".join(m for _, _, m in self.messages)
 
 
+@pytest.fixture(scope="session")
+def coupling_runs(railcosim, fmu_dir, tmp_path_factory):
+    """The strategy runs of coupling_runs.py (some 5 min on 2 cores), shared by
+    test_coupling.py and test_autostep.py."""
+    import coupling_runs
+
+    return coupling_runs.run_all(railcosim, fmu_dir, tmp_path_factory.mktemp("coupling"))
+
+
 @pytest.fixture
 def log_capture():
     return LogCapture()

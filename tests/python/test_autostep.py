@@ -12,46 +12,41 @@ auto runs with --step-quantum 0.025 ms, so that its steps keep the FMUs' sub-ste
 Not asserted: time (tools/bench-autostep measures it).
 """
 import json
-import pathlib
 
 import numpy as np
 import pytest
 
+import coupling_runs as coupling_runs_module
 from test_master import read_master_csv, run_master
 
-# 35 s is the CI window of the validation plan, but at solver.max_step 0.025 ms every run costs
-# 3-5 times real time on the 2-core build machine (over 35 s: some 8 min for the three);
-# WINDOW_S keeps them within about 4 min and still takes wagon 120's leading wheelset into the
-# entry transition of curve 1 (it enters at 10.6 s).
+# The accuracy is compared over the first 12 s: wagon 120's leading wheelset enters curve 1 at
+# 10.6 s, and from about 12 s on every run, whatever its step, drifts from every other by some
+# 4 % of the peak force (the group's sensitivity at the tread-to-flange transition of its
+# leading wheelsets, test_coupling.py), which no step size removes. The fixed-step runs are the
+# shared 35 s ones (coupling_runs.py), cut at WINDOW_S; auto runs here over WINDOW_S.
 WINDOW_S = 12
-LIMIT = 2.5e-5
-ROOT = pathlib.Path(__file__).resolve().parents[2]
-SPEED = "front.v"
-FORCES = ("boundary.front.force", "boundary.rear.force")
+LIMIT = coupling_runs_module.LIMIT
+SPEED = coupling_runs_module.SPEED
+FORCES = coupling_runs_module.FORCES
 PEAKS = ("wagon[120].axle[1].right.YQ2m", "wagon[117].axle[1].right.YQ2m")
 
 
 @pytest.fixture(scope="module")
-def runs(fmu_dir, railcosim, tmp_path_factory):
-    for f in ("TrainLTD.fmu", "WagonGroup.fmu"):
-        assert (fmu_dir / f).is_file(), f"{fmu_dir / f} not packed (tools/test packs it first)"
-    ssd = tmp_path_factory.mktemp("system") / "strategy_d.ssd"
-    system = (ROOT / "master" / "systems" / "strategy_d.ssd").read_text()
-    ssd.write_text(system.replace("../../target/fmu/", str(fmu_dir) + "/"))
+def runs(fmu_dir, railcosim, coupling_runs, tmp_path_factory):
+    ssd = coupling_runs_module.system_in(fmu_dir, tmp_path_factory.mktemp("system"))
     signals = ",".join("wagons." + n for n in (SPEED, *FORCES, *PEAKS))
     out = {}
+    for name, step in (("fine", 2.5e-5), ("fixed", 1e-4)):
+        out[name] = (None, coupling_runs_module.window(coupling_runs[("d", step)], WINDOW_S), None)
     # auto's steps whole multiples of the FMUs' sub-step limit, as 0.1 ms and 0.025 ms are: the
     # FMUs split a step into equal sub-steps of at most LIMIT, so any other step would change
     # their sub-step and the difference would include the integrators' (docs/master.md).
-    for name, step, more in (("fine", "0.000025", ()), ("fixed", "0.0001", ()),
-                             ("auto", "auto", ("--step-quantum", LIMIT))):
-        d = tmp_path_factory.mktemp(name)
-        run_master(railcosim, "run", ssd, "--stop", WINDOW_S, "--step", step, "--output-interval", 0.01,
-                   "--outputs", signals, "--start", f"train.solver.max_step={LIMIT}",
-                   "--start", f"wagons.solver.max_step={LIMIT}", *more, "--out", d)
-        header, data = read_master_csv(d / "results.csv")
-        out[name] = (d, {n.removeprefix("wagons."): data[:, i] for i, n in enumerate(header)},
-                     json.loads((d / "summary.json").read_text()))
+    d = tmp_path_factory.mktemp("auto")
+    run_master(railcosim, "run", ssd, "--stop", WINDOW_S, *coupling_runs_module.limited_args("auto"),
+               "--step-quantum", LIMIT, "--output-interval", 0.01, "--outputs", signals, "--out", d)
+    header, data = read_master_csv(d / "results.csv")
+    out["auto"] = (d, {n.removeprefix("wagons."): data[:, i] for i, n in enumerate(header)},
+                   json.loads((d / "summary.json").read_text()))
     return out
 
 
