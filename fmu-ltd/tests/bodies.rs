@@ -200,8 +200,8 @@ fn joints_cancel_in_the_sum_of_net_forces() {
 }
 
 /// The `[big_masses]` table is checked where strategy c asks for it: a missing table, a gap in
-/// the blocks, series gears facing the train's tail and more series gears than a block holds are
-/// refused naming file and key.
+/// the blocks, series gears facing the train's tail or head and more series gears than a block
+/// holds are refused naming file and key.
 #[test]
 fn big_masses_table_errors_name_file_and_key() {
     let sc = common::reference();
@@ -225,6 +225,11 @@ fn big_masses_table_errors_name_file_and_key() {
             "{ first = 1, last = 29, series_rear = 0, series_front = 14 }",
             "{ first = 1, last = 29, series_rear = 1, series_front = 14 }",
             "big_masses.blocks[0].series_rear",
+        ),
+        (
+            "{ first = 242, last = 243, series_rear = 1, series_front = 0 }",
+            "{ first = 242, last = 243, series_rear = 0, series_front = 1 }",
+            "big_masses.blocks[8].series_front",
         ),
         (
             "{ first = 88, last = 116, series_rear = 14, series_front = 14 }",

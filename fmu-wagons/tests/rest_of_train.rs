@@ -168,7 +168,8 @@ fn b_and_c_start_at_the_trains_quasi_static_forces() {
 /// N equal gears at one force deflect N times one gear's loaded extension at that force: at the
 /// start (quasi-static, every gear on its loading envelope) the coupler's extension is N times
 /// the loaded extension at its force (1e-9 m: the placing solves the extension to 1e-12 m and the
-/// envelope is smooth); with rigid inner gears N = 1. Without the block's gears in the boundary
+/// envelope's inverse is exact within a linear segment), of which the 3-D line between the
+/// pivots holds one gear's; with rigid inner gears N = 1. Without the block's gears in the boundary
 /// coupler the block would be rigid on the side facing the group, the coupler next to the
 /// compared boundary force 15 times too stiff. The start stays at the train's forces as b's does.
 #[test]
@@ -191,19 +192,27 @@ fn c_series_boundary_couplers_hold_the_neighbour_blocks_gears() {
         let mut m = model(3, inner);
         m.exit_initialization(&log).unwrap();
         let rest = m.group().unwrap().rest.as_ref().unwrap();
-        for which in 0..2 {
-            let n = if inner == 2 { series[which] } else { 1 };
+        for (which, &gears) in series.iter().enumerate() {
+            let n = if inner == 2 { gears } else { 1 };
             let f = rest.boundary_force[which];
             let x = rest.boundary_extension[which];
+            let line = rest.boundary_line_extension[which];
             let x1 = train.gear.loaded_extension(f);
             println!(
-                "inner {inner}, boundary {which}: {f:.0} N, extension {x:.6} m = {:.3} x {x1:.6} m",
+                "inner {inner}, boundary {which}: {f:.0} N, extension {x:.6} m = {:.3} x {x1:.6} m, line {line:.6} m",
                 x / x1
             );
-            assert!(x1 > 1e-3, "loaded beyond the slack: {x1}");
+            assert!(f.abs() > 5e4, "a loaded coupler: {f} N");
             assert!(
                 (x - n as f64 * x1).abs() < 1e-9,
                 "inner gears {inner}, boundary coupler {which}: extension {x} m, expected {n} x {x1} m"
+            );
+            // The 3-D line between the pivots is one gear (its length b's at the same force, so
+            // the coupler's angle and lateral component are b's); the inner gears lie along the
+            // track inside the block.
+            assert!(
+                (line - x1).abs() < 1e-9,
+                "inner gears {inner}, boundary coupler {which}: the line holds {line} m, one gear {x1} m"
             );
         }
     }
@@ -253,7 +262,7 @@ fn b_agrees_with_strategy_a_on_the_first_seconds() {
 /// Strategy c (rigid and series inner gears) against b over the first 3 s: lumping changes the
 /// train's internal dynamics far from the group, not the momentum balance, so wagon 120's speed
 /// stays within 0.01 m/s of b's (validation's coupling tolerance), and the boundary forces keep
-/// the order of b's (within 10 % of b's peak: twice the rigid blocks' observed share). Observed:
+/// the order of b's (within 10 % of b's peak: about twice the rigid blocks' observed share). Observed:
 /// rigid 1.5e-3 m/s, 9.4 kN (5.5 %); series (the boundary coupler 116 with its 15 gears)
 /// 8.7e-4 m/s, 4.2 kN (2.5 %): the series gears keep the train's compliance.
 #[test]

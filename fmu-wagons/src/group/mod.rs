@@ -1077,38 +1077,68 @@ impl WagonGroup {
             let i = bc.vehicle;
             let s_n = rest.s[bc.body] + rest.set.offset[i];
             let v_n = rest.v[bc.body];
-            let [h0, h1] = &mut bc.hints;
-            let (pn, dpn) = fmu_ltd::train::chord_pivot(
-                &self.route,
-                s_n,
-                rest.train.bogie_offset[i],
-                bc.along,
-                h0,
-                h1,
-            );
             // The neighbour's pivot at the height of the group's own (loaded) pivot above
             // its track plane, along the track normal there (as `coupler_line` places it):
             // the train model's chord lies on the centreline, the group's pivot 0.87 m above
             // it. The normal's turn with s (cant ramps, 1e-3 rad/m at most) is left out of dP/ds.
             let fc = &self.kin[cb].frame;
             let height = (fc.rotation.transpose() * (pg - fc.position)).z;
-            let k = self
-                .route
-                .kinematics_hinted(s_n + bc.along, &mut bc.normal_hint);
-            let normal = Vector3::new(k.rotation[0][2], k.rotation[1][2], k.rotation[2][2]);
-            let (pn, dpn) = (Vector3::from(pn) + normal * height, Vector3::from(dpn));
-            // e: from the neighbour's pivot to the group's; tension pulls them together.
-            let d = pg - pn;
-            let len = d.norm();
-            let e = d / len;
-            let x = len - bc.neutral;
-            let rate = e.dot(&(vg - dpn * v_n));
-            // Series gears (strategy c): equal force, each at its share of the extension.
-            let n = bc.gears as f64;
-            let (f, trial) = self.gear.evaluate(&rest.gears[nj + which], x / n, rate / n);
+            let route = &self.route;
+            let bogie = rest.train.bogie_offset[i];
+            let mut pivot_at = |s: f64| {
+                let [h0, h1] = &mut bc.hints;
+                let (pn, dpn) = fmu_ltd::train::chord_pivot(route, s, bogie, bc.along, h0, h1);
+                let k = route.kinematics_hinted(s + bc.along, &mut bc.normal_hint);
+                let normal = Vector3::new(k.rotation[0][2], k.rotation[1][2], k.rotation[2][2]);
+                (Vector3::from(pn) + normal * height, Vector3::from(dpn))
+            };
+            let n = bc.gears;
+            let (f, trial, x, e, dpn);
+            if n == 1 {
+                let (pn, dp) = pivot_at(s_n);
+                // e: from the neighbour's pivot to the group's; tension pulls them together.
+                let d = pg - pn;
+                let len = d.norm();
+                e = d / len;
+                dpn = dp;
+                x = len - bc.neutral;
+                let rate = e.dot(&(vg - dpn * v_n));
+                (f, trial) = self.gear.evaluate(&rest.gears[nj + which], x, rate);
+            } else {
+                // Series gears (strategy c): the neighbour block's n - 1 inner gears facing
+                // the group sit between its rigid members and the facing vehicle, which the
+                // real chain moves toward the group by their extension (n - 1) x_g along the
+                // track; the 3-D line from that vehicle's pivot to the group's is the n-th gear,
+                // at x_g too (equal force). Solve x_g = |pg - pn(s_n + side (n-1) x_g)| -
+                // neutral by Newton with the slope -(1 + (n - 1) e.dP/ds side) ~ -n, from the
+                // linear estimate; three passes reach 1e-12 m (the line is within degrees of
+                // the track).
+                let side = if which == 0 { -1.0 } else { 1.0 };
+                let m = (n - 1) as f64;
+                let (p0, _) = pivot_at(s_n);
+                let mut xg = ((pg - p0).norm() - bc.neutral) / n as f64;
+                let mut at = (p0, Vector3::zeros(), Vector3::x(), 1.0);
+                for _ in 0..3 {
+                    let (pn, dp) = pivot_at(s_n + side * m * xg);
+                    let d = pg - pn;
+                    let len = d.norm();
+                    let ed = d / len;
+                    let slope = 1.0 + side * m * ed.dot(&dp);
+                    xg += (len - bc.neutral - xg) / slope;
+                    at = (pn, dp, ed, slope);
+                }
+                let (_, dp, ed, slope) = at;
+                e = ed;
+                dpn = dp;
+                x = n as f64 * xg;
+                // Each gear's rate from the line's: the facing vehicle follows at (n - 1) of it.
+                let rate_g = e.dot(&(vg - dpn * v_n)) / slope;
+                (f, trial) = self.gear.evaluate(&rest.gears[nj + which], xg, rate_g);
+            }
             rest.boundary_trial[which] = trial;
             rest.boundary_force[which] = f;
             rest.boundary_extension[which] = x;
+            rest.boundary_line_extension[which] = if n == 1 { x } else { x / n as f64 };
             rest.ends[which].force = f * e.dot(&dpn);
             self.apply_point_force(cb, &pg, &(-e * f));
         }

@@ -52,6 +52,9 @@ pub struct RestOfTrain {
     /// boundary couplers, last evaluation.
     pub boundary_force: [f64; 2],
     pub boundary_extension: [f64; 2],
+    /// The part of it along the 3-D line between the pivots, m: all of it with one gear, one
+    /// gear's with series gears (the inner ones lie along the track inside the block).
+    pub boundary_line_extension: [f64; 2],
     /// Scratch of one evaluation: the bodies' coordinates and speeds, the end forces.
     pub(crate) s: Vec<f64>,
     pub(crate) v: Vec<f64>,
@@ -106,6 +109,7 @@ impl RestOfTrain {
             boundary_trial: [GearState::default(); 2],
             boundary_force: [0.0; 2],
             boundary_extension: [0.0; 2],
+            boundary_line_extension: [0.0; 2],
             s: vec![0.0; n],
             v: vec![0.0; n],
             ends,
