@@ -2,7 +2,8 @@
 accuracy test (test_autostep.py), run once per test session: strategy d at communication steps
 of 0.025, 0.1 and 1 ms over the first 35 s with `solver.max_step` of both FMUs at 0.025 ms (the
 integrators take the same sub-steps in every run, so the differences are coupling errors only);
-d with `coupler_line` at 0.1 and 1 ms, b and c at the FMUs' own step limits; TrainLTD alone at
+d as `strategy d` runs it (tangential, 1 ms), d with `coupler_line` at 0.1 and 1 ms, b and c
+at the FMUs' own step limits; TrainLTD alone at
 its 1 ms and at a 0.1 ms step limit (the difference of the two integrators). Two at a time: the
 build machine has 2 cores.
 """
@@ -24,6 +25,11 @@ WAGONS = (117, 118, 119, 120)
 PEAKS = tuple(f"wagon[{w}].axle[1].right.YQ2m" for w in WAGONS)
 SIGNALS = (SPEED, *FORCES, *PEAKS)
 LIMITED = (2.5e-5, 1e-4, 1e-3)
+
+
+class CriterionMissed(AssertionError):
+    """A comparison missed its criterion: what the strict xfails expect, so that a run that
+    fails (an AssertionError from run_master) is not taken for the expected miss."""
 
 
 def system_in(fmu_dir, where):
@@ -67,6 +73,9 @@ def run_all(railcosim, fmu_dir, base):
 
     jobs = {("d", h): d_limited(h) for h in LIMITED}
     jobs |= {
+        # The reference strategy d as `strategy d` runs it (tangential, 1 ms, the FMUs' own
+        # step limits); test_strategy.py reads its summary and columns too.
+        ("d_tan", 1e-3): strategy("d"),
         ("d_line", 1e-4): strategy("d", "--step", 1e-4, "--force-direction", "coupler_line"),
         ("d_line", 1e-3): strategy("d", "--step", 1e-3, "--force-direction", "coupler_line"),
         ("b", None): strategy("b"),
@@ -87,6 +96,7 @@ def run_all(railcosim, fmu_dir, base):
             continue
         out[key] = read_series(where / "results.csv", "wagons.")
         out[key]["summary"] = json.loads((where / "summary.json").read_text())
+        out[key]["dir"] = where
     return out
 
 

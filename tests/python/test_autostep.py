@@ -70,7 +70,7 @@ def test_every_run_has_the_same_10_ms_rows(runs):
             assert r[n].shape == ref[n].shape and np.all(np.isfinite(r[n])), (name, n)
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
+@pytest.mark.xfail(strict=True, raises=coupling_runs_module.CriterionMissed,
                    reason="issue 16's target not reached: over 0-12 s auto (with the quantum, as "
                    "without) is 0.039 % of the peak force from 0.025 ms, 0.1 ms 0.004 %: the "
                    "estimate lets steps of several ms through (docs/master.md)")
@@ -79,7 +79,8 @@ def test_auto_is_no_further_from_0_025_ms_than_0_1_ms_is(runs):
     auto = differences(runs["auto"][1], ref)
     fixed = differences(runs["fixed"][1], ref)
     for what, a, f in zip(("speed (m/s)", "boundary forces (of peak)", "peak YQ2m"), auto, fixed):
-        assert a <= f, f"{what}: auto {a:.3e} against 0.1 ms {f:.3e}"
+        if not a <= f:
+            raise coupling_runs_module.CriterionMissed(f"{what}: auto {a:.3e} against 0.1 ms {f:.3e}")
 
 
 def test_auto_keeps_every_accepted_estimate_within_the_tolerance(runs):

@@ -188,14 +188,14 @@ def test_packed_strategy_d_ssp_runs_as_the_loose_ssd(railcosim, fmus, tmp_path):
     assert outs[0] == outs[1]
 
 
-def test_strategy_d_finds_curve_1_and_its_peak_per_wagon(railcosim, fmus, tmp_path):
+def test_strategy_d_finds_curve_1_and_its_peak_per_wagon(coupling_runs):
     # The first 35 s (the CI window of the validation plan): every wagon's leading wheelset runs
     # through curve 1 (R = 200 m, left-hand: curvature +0.005 1/m; wagon 120 from about 11 s to
     # 32 s). The summary's peak, taken at every 1 ms communication point, is at least the largest
     # right-wheel (outer) YQ2m of the 10 ms rows inside the window, and YQ2m changes only every
     # 0.5 m (27 ms at 18.5 m/s), so the rows see nearly every value: within 0.02 of it.
-    out = tmp_path / "d35"
-    run_master(railcosim, "strategy", "d", "--stop", 35, "--out", out, "--fmu-dir", fmus)
+    # The run (`strategy d --stop 35`) is the shared one of coupling_runs.py.
+    out = coupling_runs[("d_tan", 1e-3)]["dir"]
     summary = json.loads((out / "summary.json").read_text())
     header, data = read_master_csv(out / "results.csv")
     t = data[:, 0]
