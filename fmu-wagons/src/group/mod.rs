@@ -1092,53 +1092,41 @@ impl WagonGroup {
                 let normal = Vector3::new(k.rotation[0][2], k.rotation[1][2], k.rotation[2][2]);
                 (Vector3::from(pn) + normal * height, Vector3::from(dpn))
             };
+            // One gear: the 3-D line from the neighbour's pivot to the group's is the whole
+            // coupler. Series gears (strategy c): the neighbour block's n - 1 inner gears
+            // facing the group sit between its rigid members and the facing vehicle, which
+            // the real chain moves toward the group by their extension (n - 1) x_g along the
+            // track; the line is the n-th gear, at x_g too (equal force). Solve x_g =
+            // |pg - pn(s_n + side (n-1) x_g)| - neutral by Newton with the slope
+            // -(1 + (n - 1) e.dP/ds side) ~ -n, from the linear estimate; three passes reach
+            // 1e-12 m (the line is within degrees of the track).
             let n = bc.gears;
-            let (f, trial, x, e, dpn);
-            if n == 1 {
-                let (pn, dp) = pivot_at(s_n);
-                // e: from the neighbour's pivot to the group's; tension pulls them together.
-                let d = pg - pn;
-                let len = d.norm();
-                e = d / len;
-                dpn = dp;
-                x = len - bc.neutral;
-                let rate = e.dot(&(vg - dpn * v_n));
-                (f, trial) = self.gear.evaluate(&rest.gears[nj + which], x, rate);
-            } else {
-                // Series gears (strategy c): the neighbour block's n - 1 inner gears facing
-                // the group sit between its rigid members and the facing vehicle, which the
-                // real chain moves toward the group by their extension (n - 1) x_g along the
-                // track; the 3-D line from that vehicle's pivot to the group's is the n-th gear,
-                // at x_g too (equal force). Solve x_g = |pg - pn(s_n + side (n-1) x_g)| -
-                // neutral by Newton with the slope -(1 + (n - 1) e.dP/ds side) ~ -n, from the
-                // linear estimate; three passes reach 1e-12 m (the line is within degrees of
-                // the track).
+            let (mut pn, mut dpn) = pivot_at(s_n);
+            let mut d = pg - pn;
+            let mut len = d.norm();
+            let mut xg = len - bc.neutral;
+            let mut slope = 1.0;
+            if n > 1 {
                 let side = if which == 0 { -1.0 } else { 1.0 };
                 let m = (n - 1) as f64;
-                let (p0, _) = pivot_at(s_n);
-                let mut xg = ((pg - p0).norm() - bc.neutral) / n as f64;
-                let mut at = (p0, Vector3::zeros(), Vector3::x(), 1.0);
+                xg /= n as f64;
                 for _ in 0..3 {
-                    let (pn, dp) = pivot_at(s_n + side * m * xg);
-                    let d = pg - pn;
-                    let len = d.norm();
-                    let ed = d / len;
-                    let slope = 1.0 + side * m * ed.dot(&dp);
+                    (pn, dpn) = pivot_at(s_n + side * m * xg);
+                    d = pg - pn;
+                    len = d.norm();
+                    slope = 1.0 + side * m * (d / len).dot(&dpn);
                     xg += (len - bc.neutral - xg) / slope;
-                    at = (pn, dp, ed, slope);
                 }
-                let (_, dp, ed, slope) = at;
-                e = ed;
-                dpn = dp;
-                x = n as f64 * xg;
-                // Each gear's rate from the line's: the facing vehicle follows at (n - 1) of it.
-                let rate_g = e.dot(&(vg - dpn * v_n)) / slope;
-                (f, trial) = self.gear.evaluate(&rest.gears[nj + which], xg, rate_g);
             }
+            // e: from the neighbour's pivot to the group's; tension pulls them together.
+            let e = d / len;
+            // Each gear's rate from the line's: the facing vehicle follows at (n - 1) of it.
+            let rate = e.dot(&(vg - dpn * v_n)) / slope;
+            let (f, trial) = self.gear.evaluate(&rest.gears[nj + which], xg, rate);
             rest.boundary_trial[which] = trial;
             rest.boundary_force[which] = f;
-            rest.boundary_extension[which] = x;
-            rest.boundary_line_extension[which] = if n == 1 { x } else { x / n as f64 };
+            rest.boundary_extension[which] = n as f64 * xg;
+            rest.boundary_line_extension[which] = xg;
             rest.ends[which].force = f * e.dot(&dpn);
             self.apply_point_force(cb, &pg, &(-e * f));
         }
