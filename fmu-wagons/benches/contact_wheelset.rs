@@ -41,23 +41,7 @@ fn bench(c: &mut Criterion) {
     // tread and flange poses, yawed, pressed 120-200 um below the interpolated rigid pose, moving
     let cases: Vec<Case> = (0..VARIANTS)
         .map(|k| {
-            let u = (k * 37 % VARIANTS) as f64 / VARIANTS as f64;
-            let v = (k * 101 % VARIANTS) as f64 / VARIANTS as f64;
-            let y = -0.008 + 0.016 * u;
-            let yaw = -0.01 + 0.02 * v;
-            let rigid = model.table().lookup(y, yaw).unwrap();
-            let pose = WheelsetPose {
-                y,
-                z: rigid.z - 120e-6 - 80e-6 * v,
-                roll: rigid.roll + 1e-5 * (u - 0.5),
-                yaw,
-            };
-            let motion = WheelsetMotion {
-                forward_speed: 20.0,
-                lateral_velocity: 0.02 * (u - 0.5),
-                yaw_rate: 0.04 * (v - 0.5),
-                ..Default::default()
-            };
+            let (pose, motion) = common::varied_wheelset_case(model.table(), k, VARIANTS);
             let f = model.evaluate(&pose, &motion, 0.0, f64::NAN).unwrap();
             Case {
                 pose,

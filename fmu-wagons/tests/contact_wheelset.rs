@@ -467,23 +467,7 @@ fn lean_evaluation_equals_the_full_one_bit_for_bit() {
     let n = 1024;
     let mut flanging = 0;
     for k in 0..n {
-        let u = (k * 37 % n) as f64 / n as f64;
-        let v = (k * 101 % n) as f64 / n as f64;
-        let y = -0.008 + 0.016 * u;
-        let yaw = -0.01 + 0.02 * v;
-        let rigid = m.table().lookup(y, yaw).unwrap();
-        let pose = WheelsetPose {
-            y,
-            z: rigid.z - 120e-6 - 80e-6 * v,
-            roll: rigid.roll + 1e-5 * (u - 0.5),
-            yaw,
-        };
-        let motion = WheelsetMotion {
-            forward_speed: 20.0,
-            lateral_velocity: 0.02 * (u - 0.5),
-            yaw_rate: 0.04 * (v - 0.5),
-            ..Default::default()
-        };
+        let (pose, motion) = common::varied_wheelset_case(m.table(), k, n);
         let cold = m.evaluate(&pose, &motion, 0.0, f64::NAN).unwrap();
         for (torque, guess) in [
             (0.0, f64::NAN),

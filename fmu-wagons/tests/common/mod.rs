@@ -4,8 +4,12 @@
 
 use std::path::{Path, PathBuf};
 
-use fmu_wagons::contact::geometry::{SearchSettings, TrackWheelset, WheelsetGeometry};
+use fmu_wagons::contact::creep::WheelsetMotion;
+use fmu_wagons::contact::geometry::{
+    ContactTable, SearchSettings, TrackWheelset, WheelsetGeometry,
+};
 use fmu_wagons::contact::profile::read_profile;
+use fmu_wagons::contact::wheelset::WheelsetPose;
 
 pub fn crate_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
@@ -24,4 +28,32 @@ pub fn manchester(settings: SearchSettings) -> WheelsetGeometry {
     let w = read_profile(&dir.join("MBench_S1002_v3.prw")).unwrap();
     let r = read_profile(&dir.join("MBench_UIC60_v3.prr")).unwrap();
     WheelsetGeometry::new(&w, &r, manchester_dims(), settings).unwrap()
+}
+
+/// The `k`-th of `n` varied wheelset cases of the `contact_wheelset` bench and the lean
+/// evaluation's test: tread and flange (y within +-8 mm), yawed +-10 mrad, pressed 120-200 um
+/// below `table`'s interpolated rigid pose, moving laterally and in yaw at 20 m/s.
+pub fn varied_wheelset_case(
+    table: &ContactTable,
+    k: usize,
+    n: usize,
+) -> (WheelsetPose, WheelsetMotion) {
+    let u = (k * 37 % n) as f64 / n as f64;
+    let v = (k * 101 % n) as f64 / n as f64;
+    let y = -0.008 + 0.016 * u;
+    let yaw = -0.01 + 0.02 * v;
+    let rigid = table.lookup(y, yaw).unwrap();
+    let pose = WheelsetPose {
+        y,
+        z: rigid.z - 120e-6 - 80e-6 * v,
+        roll: rigid.roll + 1e-5 * (u - 0.5),
+        yaw,
+    };
+    let motion = WheelsetMotion {
+        forward_speed: 20.0,
+        lateral_velocity: 0.02 * (u - 0.5),
+        yaw_rate: 0.04 * (v - 0.5),
+        ..Default::default()
+    };
+    (pose, motion)
 }
