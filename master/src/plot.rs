@@ -99,26 +99,30 @@ fn draw_each(dir: &Path, runs: &[StudyRun], written: &mut Vec<(String, String)>)
     };
 
     let color = |i: usize| COLORS[i % COLORS.len()];
-    // Figure 4.
-    let speed = Panel {
-        caption: "Speed of wagon 120 against its position".into(),
-        x_desc: "position of wagon 120 (carbody centre), s (m)".into(),
-        y_desc: "speed of wagon 120, v (m/s)".into(),
-        lines: done
-            .iter()
+    // One line per run, its points taken from the run's series.
+    let run_lines = |points: &dyn Fn(&Series) -> Vec<(f64, f64)>| -> Vec<Line> {
+        done.iter()
             .enumerate()
             .map(|(i, (label, s))| Line {
                 label: label.to_string(),
                 color: color(i),
                 width: run_width(i, done.len()),
-                points: s
-                    .front_s
-                    .iter()
-                    .copied()
-                    .zip(s.front_v.iter().copied())
-                    .collect(),
+                points: points(s),
             })
-            .collect(),
+            .collect()
+    };
+    // Figure 4.
+    let speed = Panel {
+        caption: "Speed of wagon 120 against its position".into(),
+        x_desc: "position of wagon 120 (carbody centre), s (m)".into(),
+        y_desc: "speed of wagon 120, v (m/s)".into(),
+        lines: run_lines(&|s| {
+            s.front_s
+                .iter()
+                .copied()
+                .zip(s.front_v.iter().copied())
+                .collect()
+        }),
         y_lines: vec![],
     };
     draw(
@@ -152,21 +156,13 @@ fn draw_each(dir: &Path, runs: &[StudyRun], written: &mut Vec<(String, String)>)
         },
         x_desc: "time, t (s)".into(),
         y_desc: "coupler force, tension positive (kN)".into(),
-        lines: done
-            .iter()
-            .enumerate()
-            .map(|(i, (label, s))| Line {
-                label: label.to_string(),
-                color: color(i),
-                width: run_width(i, done.len()),
-                points: s
-                    .time
-                    .iter()
-                    .zip(if front { &s.front_force } else { &s.rear_force })
-                    .map(|(&t, &f)| (t, f / 1e3))
-                    .collect(),
-            })
-            .collect(),
+        lines: run_lines(&|s| {
+            s.time
+                .iter()
+                .zip(if front { &s.front_force } else { &s.rear_force })
+                .map(|(&t, &f)| (t, f / 1e3))
+                .collect()
+        }),
         y_lines: vec![],
     };
     draw(

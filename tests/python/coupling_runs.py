@@ -100,6 +100,17 @@ def run_all(railcosim, fmu_dir, base):
     return out
 
 
+def differences(r, ref, peaks=PEAKS):
+    """Largest differences of r from ref, as the plan's Coupling items measure them: wagon
+    120's speed (m/s), the boundary forces (share of ref's peak), the peak outer-wheel YQ2m of
+    `peaks`."""
+    dv = np.max(np.abs(r[SPEED] - ref[SPEED]))
+    peak = max(np.max(np.abs(ref[f])) for f in FORCES)
+    df = max(np.max(np.abs(r[f] - ref[f])) for f in FORCES) / peak
+    dyq = max(abs(np.max(r[c]) - np.max(ref[c])) for c in peaks)
+    return np.array([dv, df, dyq])
+
+
 def window(r, stop):
     """The rows of r up to `stop` s."""
     keep = r["time"] <= stop + 1e-9

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import coupling_runs as coupling_runs_module
-from test_master import read_master_csv, run_master
+from test_master import run_master
 
 # The accuracy is compared over the first 12 s: wagon 120's leading wheelset enters curve 1 at
 # 10.6 s, and from about 12 s on every run, whatever its step, drifts from every other by some
@@ -44,18 +44,9 @@ def runs(fmu_dir, railcosim, coupling_runs, tmp_path_factory):
     d = tmp_path_factory.mktemp("auto")
     run_master(railcosim, "run", ssd, "--stop", WINDOW_S, *coupling_runs_module.limited_args("auto"),
                "--step-quantum", LIMIT, "--output-interval", 0.01, "--outputs", signals, "--out", d)
-    header, data = read_master_csv(d / "results.csv")
-    out["auto"] = (d, {n.removeprefix("wagons."): data[:, i] for i, n in enumerate(header)},
+    out["auto"] = (d, coupling_runs_module.read_series(d / "results.csv", "wagons."),
                    json.loads((d / "summary.json").read_text()))
     return out
-
-
-def differences(r, ref):
-    dv = np.max(np.abs(r[SPEED] - ref[SPEED]))
-    peak = max(np.max(np.abs(ref[f])) for f in FORCES)
-    df = max(np.max(np.abs(r[f] - ref[f])) for f in FORCES) / peak
-    dyq = max(abs(np.max(r[c]) - np.max(ref[c])) for c in PEAKS)
-    return dv, df, dyq
 
 
 def test_every_run_has_the_same_10_ms_rows(runs):
@@ -76,8 +67,8 @@ def test_every_run_has_the_same_10_ms_rows(runs):
                    "estimate lets steps of several ms through (docs/master.md)")
 def test_auto_is_no_further_from_0_025_ms_than_0_1_ms_is(runs):
     ref = runs["fine"][1]
-    auto = differences(runs["auto"][1], ref)
-    fixed = differences(runs["fixed"][1], ref)
+    auto = coupling_runs_module.differences(runs["auto"][1], ref, PEAKS)
+    fixed = coupling_runs_module.differences(runs["fixed"][1], ref, PEAKS)
     for what, a, f in zip(("speed (m/s)", "boundary forces (of peak)", "peak YQ2m"), auto, fixed):
         if not a <= f:
             raise coupling_runs_module.CriterionMissed(f"{what}: auto {a:.3e} against 0.1 ms {f:.3e}")

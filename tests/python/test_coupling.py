@@ -38,23 +38,13 @@ table path is the same at every step, so the window only costs time).
 import numpy as np
 import pytest
 
-from coupling_runs import FORCES, PEAKS, SPEED, WINDOW_S, CriterionMissed, window
+from coupling_runs import PEAKS, WINDOW_S, CriterionMissed, differences, window
 
 # The plan's criteria per communication step: (speed m/s, boundary forces of their peak, peak YQ2m).
 CRITERIA = {1e-4: (0.01, 0.02, 0.02), 1e-3: (0.02, 0.05, 0.03)}
 ITEMS = ("speed (m/s)", "boundary forces (of peak)", "peak YQ2m")
 TANGENT_S = 10.0
 CURVE_ENTRY_S = 12.0
-
-
-def differences(r, ref):
-    """Largest differences of r from ref: wagon 120's speed (m/s), the boundary forces (share of
-    ref's peak), every wagon's peak outer-wheel YQ2m."""
-    dv = np.max(np.abs(r[SPEED] - ref[SPEED]))
-    peak = max(np.max(np.abs(ref[f])) for f in FORCES)
-    df = max(np.max(np.abs(r[f] - ref[f])) for f in FORCES) / peak
-    dyq = max(abs(np.max(r[c]) - np.max(ref[c])) for c in PEAKS)
-    return np.array([dv, df, dyq])
 
 
 def within(d, criteria, what):
