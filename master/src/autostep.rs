@@ -50,6 +50,14 @@
 //! p = 1 ([`INTERPOLATION_ORDER`]) in the controller when every input has a derivative (one held
 //! input keeps p = 0, the hold's). The slopes are those of the accepted
 //! steps: a rejected attempt leaves the point before t and its step length as they were.
+//!
+//! Under Gauss-Seidel the terms fed by an FMU are final once it has stepped: after each FMU
+//! but the last, the estimate over the terms whose sources have stepped is taken, and above
+//! the tolerance the step is rejected there, before the later FMUs step (the remaining terms
+//! could only raise a maximum; only the FMUs that stepped are restored). On strategy d every
+//! rejection is TrainLTD's boundary forces' (the FMU stepped first), so a rejection costs a
+//! TrainLTD step instead of the wagon group's 248-DOF integration (`rejected_early` in the
+//! summary). Not at the smallest step, which is taken whole whatever the estimate.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -342,6 +350,8 @@ struct Term {
     slot: usize,
     weight: f64,
     source: String,
+    /// The component whose output feeds it (its index in the stepping order).
+    source_comp: usize,
     /// With input derivatives: `Some(interpolated)` (see `InputDerivs`); `None`: held.
     deriv: Option<bool>,
 }
@@ -383,6 +393,7 @@ fn terms(comps: &[Comp]) -> Vec<Term> {
                 slot,
                 weight: a.abs() / scale.unwrap_or(1.0),
                 source: source_name(comps, slot),
+                source_comp: source_comp(comps, slot),
                 deriv: c
                     .in_derivs
                     .at
@@ -393,6 +404,15 @@ fn terms(comps: &[Comp]) -> Vec<Term> {
         }
     }
     out
+}
+
+/// The index of the component whose Real output is bus slot `slot` (`usize::MAX`: none, a
+/// slot no component writes).
+fn source_comp(comps: &[Comp], slot: usize) -> usize {
+    comps
+        .iter()
+        .position(|c| (c.out_real_off..c.out_real_off + c.out_real.len()).contains(&slot))
+        .unwrap_or(usize::MAX)
 }
 
 fn source_nominal(comps: &[Comp], slot: usize) -> Option<f64> {
@@ -431,31 +451,42 @@ fn source_name(comps: &[Comp], slot: usize) -> String {
         .unwrap_or_else(|| format!("bus slot {slot}"))
 }
 
-/// The error norm of the module doc; `Err(i)`: term i's value after the step is not finite
-/// (NaN or infinite), which no step size mends.
-#[inline]
-fn estimate(terms: &[Term], before: &[f64], after: &[f64]) -> Result<f64, usize> {
-    estimate_predicted(terms, before, after, |_| 0.0)
+/// The error norm of the module doc and the term that gives it (the first if none deviates);
+/// `Err(i)`: term i's value after the step is not finite (NaN or infinite), which no step size
+/// mends.
+#[cfg(test)]
+fn estimate(terms: &[Term], before: &[f64], after: &[f64]) -> Result<(f64, usize), usize> {
+    estimate_predicted(terms, before, after, |_| 0.0, |_| true)
 }
 
 /// [`estimate`] against the first-order predictor: term i's deviation is
-/// |y(t + h) - y(t) - `predicted(i)`|, the change its input was given over the step (0 held).
+/// |y(t + h) - y(t) - `predicted(i)`|, the change its input was given over the step (0 held),
+/// over the terms that `counted` selects.
 #[inline]
 fn estimate_predicted(
     terms: &[Term],
     before: &[f64],
     after: &[f64],
     predicted: impl Fn(usize) -> f64,
-) -> Result<f64, usize> {
+    counted: impl Fn(&Term) -> bool,
+) -> Result<(f64, usize), usize> {
     let mut m = 0.0f64;
+    let mut at = 0;
     for (i, t) in terms.iter().enumerate() {
+        if !counted(t) {
+            continue;
+        }
         if !after[t.slot].is_finite() {
             return Err(i);
         }
         // Finite values whose difference overflows give +inf: rejected, never NaN.
-        m = m.max(t.weight * (after[t.slot] - before[t.slot] - predicted(i)).abs());
+        let e = t.weight * (after[t.slot] - before[t.slot] - predicted(i)).abs();
+        if e > m {
+            m = e;
+            at = i;
+        }
     }
-    Ok(m)
+    Ok((m, at))
 }
 
 /// The controller's factor for an estimate `err` against `tol`, bounded for a retry (the
@@ -539,6 +570,65 @@ fn step_all(
     Ok(())
 }
 
+/// One communication step as [`step_all`] takes it under Gauss-Seidel, but after each
+/// component but the last `stop(k, bus)` (k the index of the component just stepped, its
+/// outputs on the bus) may end it there: `Ok(Some(k))`, the later components not stepped;
+/// `Ok(None)`: every component stepped. Jacobi steps every component whatever `stop` says.
+#[inline]
+fn step_checked(
+    comps: &mut [Comp],
+    order: Order,
+    bus: &mut Bus,
+    t: f64,
+    h: f64,
+    stop: impl Fn(usize, &Bus) -> bool,
+) -> Result<Option<usize>, CallError> {
+    if order == Order::Jacobi {
+        return step_all(comps, order, bus, t, h, false).map(|()| None);
+    }
+    let last = comps.len().saturating_sub(1);
+    for (k, c) in comps.iter_mut().enumerate() {
+        c.set_inputs(bus)?;
+        c.set_table_inputs(t)?;
+        c.inst.do_step_with(t, h, false)?;
+        c.get_outputs(bus)?;
+        if k < last && stop(k, bus) {
+            return Ok(Some(k));
+        }
+    }
+    Ok(None)
+}
+
+/// The estimate of the step begun on `bus` over the terms whose source is component `upto` or
+/// one stepped before it (`usize::MAX`: every term): with input derivatives the first-order
+/// predictor's deviation (the module doc: the extrapolation from the last step's slope, also
+/// for an interpolated input), else the held value's.
+#[inline]
+fn estimate_on(
+    terms: &[Term],
+    before: &[f64],
+    bus: &Bus,
+    derivs: bool,
+    upto: usize,
+) -> Result<(f64, usize), usize> {
+    let counted = |t: &Term| upto == usize::MAX || t.source_comp <= upto;
+    if derivs {
+        estimate_predicted(
+            terms,
+            before,
+            &bus.real,
+            |i| {
+                let term = &terms[i];
+                term.deriv
+                    .map_or(0.0, |_| bus.slope(term.slot, false) * bus.h)
+            },
+            counted,
+        )
+    } else {
+        estimate_predicted(terms, before, &bus.real, |_| 0.0, counted)
+    }
+}
+
 /// One accepted step of the history.
 struct Accepted {
     t_end: f64,
@@ -552,6 +642,8 @@ struct Accepted {
 struct Stats {
     accepted: u64,
     rejected: u64,
+    /// Of them, rejected under Gauss-Seidel before every component had stepped.
+    rejected_early: u64,
     forced: u64,
     h_min: f64,
     h_max: f64,
@@ -607,6 +699,7 @@ impl Engine {
                 quantum: a.quantum,
                 accepted: stats.accepted,
                 rejected: stats.rejected,
+                rejected_early: stats.rejected_early,
                 forced: stats.forced,
                 smallest_step: (stats.accepted > 0).then_some(stats.h_min),
                 largest_step: (stats.accepted > 0).then_some(stats.h_max),
@@ -770,27 +863,38 @@ impl Engine {
                             num(t)
                         );
                     }
-                    self.bus.begin_step(t_next - t);
-                    if let Err(e) = step_all(comps, order, &mut self.bus, t, t_next - t, false) {
-                        return match e.ended_at {
-                            Some(t_end) => self.ended(comps, &e, t_end),
-                            None => Err(e.into()),
-                        };
-                    }
-                    let bus = &self.bus;
-                    let estimated = if derivs {
-                        estimate_predicted(&terms, &before.real, &bus.real, |i| {
-                            // The extrapolation from the last step's slope, also for an
-                            // interpolated input (module doc).
-                            let term = &terms[i];
-                            term.deriv
-                                .map_or(0.0, |_| bus.slope(term.slot, false) * bus.h)
-                        })
-                    } else {
-                        estimate(&terms, &before.real, &bus.real)
+                    let smallest = match quanta {
+                        Some(qs) => n <= qs.n_min,
+                        None => h <= min_step * (1.0 + 1e-9),
                     };
-                    let err = match estimated {
-                        Ok(err) => err,
+                    self.bus.begin_step(t_next - t);
+                    // Under Gauss-Seidel a step whose estimate over the terms fed by the
+                    // components stepped so far exceeds the tolerance already is rejected
+                    // before the others step (the rest of the terms can only raise a maximum):
+                    // a rejection then costs the first components' step only. Not at the
+                    // smallest step, which is taken whatever the estimate.
+                    let early = order == Order::GaussSeidel && !smallest;
+                    let stepped =
+                        step_checked(comps, order, &mut self.bus, t, t_next - t, |k, bus| {
+                            early
+                                && matches!(
+                                    estimate_on(&terms, &before.real, bus, derivs, k),
+                                    Ok((e, _)) if e > tol
+                                )
+                        });
+                    let stopped_after = match stepped {
+                        Ok(k) => k,
+                        Err(e) => {
+                            return match e.ended_at {
+                                Some(t_end) => self.ended(comps, &e, t_end),
+                                None => Err(e.into()),
+                            };
+                        }
+                    };
+                    let upto = stopped_after.unwrap_or(usize::MAX);
+                    let estimated = estimate_on(&terms, &before.real, &self.bus, derivs, upto);
+                    let (err, worst) = match estimated {
+                        Ok(e) => e,
                         Err(i) => {
                             let term = &terms[i];
                             bail!(
@@ -807,10 +911,6 @@ impl Engine {
                         forced_run = 0;
                         break err;
                     }
-                    let smallest = match quanta {
-                        Some(qs) => n <= qs.n_min,
-                        None => h <= min_step * (1.0 + 1e-9),
-                    };
                     if smallest {
                         if stats.forced == 0 {
                             log::warn!(
@@ -839,13 +939,23 @@ impl Engine {
                         None => (h * factor_p(err, tol, p)).max(min_step),
                     };
                     log::debug!(
-                        "--step auto: rejected the step from t = {} s of {} s: estimate {err:.3e} > tolerance {tol:e}; retrying with {} s",
+                        "--step auto: rejected the step from t = {} s of {} s: estimate {err:.3e} > tolerance {tol:e} (the deviation of {}{}); retrying with {} s",
                         num(t),
                         num(t_next - t),
+                        terms[worst].source,
+                        match stopped_after {
+                            Some(k) => format!(", before component {} stepped", k + 2),
+                            None => String::new(),
+                        },
                         num(h_new)
                     );
-                    for c in comps.iter_mut() {
+                    // Only the components that stepped changed state.
+                    let restored = stopped_after.map_or(comps.len(), |k| k + 1);
+                    for c in comps[..restored].iter_mut() {
                         c.inst.restore_state()?;
+                    }
+                    if stopped_after.is_some() {
+                        stats.rejected_early += 1;
                     }
                     self.bus.real.copy_from_slice(&before.real);
                     self.bus.int.copy_from_slice(&before.int);
@@ -970,6 +1080,7 @@ mod tests {
             slot: 0,
             weight: 1.0,
             source: String::new(),
+            source_comp: 0,
             deriv,
         };
         let all = [term(Some(true)), term(Some(false))];
@@ -1059,29 +1170,53 @@ mod tests {
         assert_eq!(quanta_to_take(1, 1), 1);
     }
 
+    fn terms_from(comps: &[usize]) -> Vec<Term> {
+        comps
+            .iter()
+            .enumerate()
+            .map(|(slot, &c)| Term {
+                slot,
+                weight: (slot + 1) as f64,
+                source: format!("t{slot}"),
+                source_comp: c,
+                deriv: None,
+            })
+            .collect()
+    }
+
     #[test]
     fn a_non_finite_value_is_no_estimate() {
-        let t = [
-            Term {
-                slot: 0,
-                weight: 1.0,
-                source: "a".into(),
-                deriv: None,
-            },
-            Term {
-                slot: 1,
-                weight: 2.0,
-                source: "b".into(),
-                deriv: None,
-            },
-        ];
-        assert_eq!(estimate(&t, &[1.0, 0.0], &[0.5, 0.5]), Ok(1.0));
+        let t = terms_from(&[0, 1]);
+        assert_eq!(estimate(&t, &[1.0, 0.0], &[0.5, 0.5]), Ok((1.0, 1)));
         assert_eq!(estimate(&t, &[0.0, 0.0], &[0.0, f64::NAN]), Err(1));
         assert_eq!(estimate(&t, &[0.0, 0.0], &[f64::INFINITY, 0.0]), Err(0));
         // An overflowing difference of finite values is a large estimate, not an error.
         assert_eq!(
             estimate(&t, &[-f64::MAX, 0.0], &[f64::MAX, 0.0]),
-            Ok(f64::INFINITY)
+            Ok((f64::INFINITY, 0))
         );
+    }
+
+    #[test]
+    fn the_estimate_over_the_first_sources_never_exceeds_the_whole() {
+        // Terms fed by components 0, 1, 0, 2; the estimate up to component k is the largest
+        // deviation of the terms whose source is k or earlier, so an early rejection (partial
+        // estimate above the tolerance) is one the whole estimate would make too.
+        let t = terms_from(&[0, 1, 0, 2]);
+        let before = [0.0; 4];
+        let bus = |after: [f64; 4]| Bus {
+            real: after.to_vec(),
+            ..Bus::default()
+        };
+        let b = bus([0.1, 0.5, 0.2, 0.05]);
+        // Weights 1, 2, 3, 4: deviations 0.1, 1.0, 0.6, 0.2.
+        let upto = |k| estimate_on(&t, &before, &b, false, k).unwrap();
+        let (e0, at0) = upto(0);
+        assert!((e0 - 0.6).abs() < 1e-15 && at0 == 2, "{e0} {at0}");
+        assert_eq!(upto(1), (1.0, 1));
+        assert_eq!(upto(2), upto(usize::MAX));
+        for k in 0..3 {
+            assert!(upto(k).0 <= upto(usize::MAX).0);
+        }
     }
 }

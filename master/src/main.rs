@@ -326,13 +326,14 @@ fn sig(x: f64) -> String {
 fn log_auto(s: &master::output::Summary) {
     if let Some(a) = &s.autostep {
         log::info!(
-            "--step auto (tolerance {}{}): {} steps accepted, {} rejected{}; steps {} .. {} s; error estimate peak {}",
+            "--step auto (tolerance {}{}): {} steps accepted, {} rejected ({} before every FMU had stepped){}; steps {} .. {} s; error estimate peak {}",
             master::output::num(a.tolerance),
             a.quantum
                 .map(|q| format!(", quantum {} s", master::output::num(q)))
                 .unwrap_or_default(),
             a.accepted,
             a.rejected,
+            a.rejected_early,
             if a.forced > 0 {
                 format!(", {} forced at --min-step", a.forced)
             } else {

@@ -226,6 +226,9 @@ pub struct AutoStepSummary {
     /// Steps accepted (including forced ones) and rejected (rolled back and retried).
     pub accepted: u64,
     pub rejected: u64,
+    /// Of the rejected, those ended under Gauss-Seidel before every FMU had stepped (the
+    /// estimate over the FMUs stepped so far already above the tolerance).
+    pub rejected_early: u64,
     /// Steps accepted at the minimum step with the estimate above the tolerance.
     pub forced: u64,
     /// The smallest and largest accepted step, s.

@@ -580,3 +580,59 @@ fn rollback_in_strategy_d(fmus: &Path, derivs: bool) {
     let b = std::fs::read(replay.join("results.csv")).unwrap();
     assert!(a == b, "derivatives {derivs}: results.csv differ");
 }
+
+#[test]
+fn under_gauss_seidel_a_step_is_rejected_before_the_later_fmus_step() {
+    // two_masses: A steps first, B second. A rejection for A's output x (B's input) is known
+    // once A has stepped: B's step is then skipped. Jacobi steps both before any estimate.
+    let dir = tempfile::tempdir().unwrap();
+    let reference = monolithic(2.0);
+    let (h, rows, summary, stderr) = run(
+        &dir.path().join("gs"),
+        "2",
+        &[
+            "--step",
+            "auto",
+            "--tolerance",
+            "1e-3",
+            "--log-level",
+            "debug",
+        ],
+    );
+    let a = &summary["autostep"];
+    let (rejected, early) = (
+        a["rejected"].as_u64().unwrap(),
+        a["rejected_early"].as_u64().unwrap(),
+    );
+    // Both positions move alike, so A's x alone already exceeds the tolerance whenever a step
+    // is too long: measured, every rejection (28 of 28) is an early one.
+    assert!(early >= 1 && early <= rejected, "{a}");
+    assert_eq!(
+        stderr.matches("before component 2 stepped").count() as u64,
+        early,
+        "{stderr}"
+    );
+    // Each message names the deviation that rejected the step: an early one A's x.
+    for line in stderr
+        .lines()
+        .filter(|l| l.contains("before component 2 stepped"))
+    {
+        assert!(
+            line.contains("FMU \"A\" (Oscillator.fmu) output \"x\""),
+            "{line}"
+        );
+    }
+    // The error control is unchanged by it: accepted estimates within the tolerance, the
+    // accuracy of the controller test above (within twice the per-step bound).
+    assert!(a["error_peak"].as_f64().unwrap() <= 1e-3, "{a}");
+    let e = error_against(&h, &rows, &reference);
+    assert!(e < 2.0 * 1e-3 * 0.1, "{e}");
+    let (_, _, summary, _) = run(
+        &dir.path().join("j"),
+        "2",
+        &["--step", "auto", "--tolerance", "1e-3", "--order", "jacobi"],
+    );
+    let a = &summary["autostep"];
+    assert!(a["rejected"].as_u64().unwrap() >= 1, "{a}");
+    assert_eq!(a["rejected_early"], 0, "{a}");
+}
