@@ -87,11 +87,20 @@ pub const INTERPOLATION_ORDER: i32 = 1;
 /// of those measured (1e-5 .. 3e-4) whose step refines where the boundary forces move (1e-3
 /// keeps every step at 10 ms); none reached issue 16's accuracy target (docs/master.md).
 pub const DEFAULT_TOLERANCE: f64 = 1e-4;
-/// The default tolerance with input derivatives (`--input-derivatives`): on the reference
-/// system over 0-12 s, 3e-5 is the cheapest measured (1e-5, 3e-5, 1e-4) whose difference from
-/// fixed 0.025 ms is no larger than fixed 0.1 ms's in every Coupling item (issue 16's target;
-/// docs/master.md has the figures).
-pub const DEFAULT_TOLERANCE_WITH_DERIVATIVES: f64 = 3e-5;
+/// The default tolerance with input derivatives (`--input-derivatives`), with
+/// [`DEFAULT_MAX_STEP_WITH_DERIVATIVES`]: on the reference system (strategy d) the loosest
+/// measured (3e-5 .. 1e-3) whose difference over 0-12 s from fixed 0.025 ms (with input
+/// derivatives: the converged reference, docs/master.md) is no larger than fixed 0.1 ms's in
+/// every Coupling item (issue 16's accuracy target); over 260 s it costs what fixed 1 ms does
+/// (the wall-time target). Below about 2e-4 the estimate in the curves' flange contact does not
+/// fall with the step (the boundary forces carry the wheelsets' oscillation), and the steps
+/// pile up at `--min-step`.
+pub const DEFAULT_TOLERANCE_WITH_DERIVATIVES: f64 = 3e-4;
+/// The default largest step with input derivatives, s (without: the output interval): at 3 ms
+/// and more the first-order predictor's estimate misses part of the error (over 0-12 s on
+/// strategy d, tolerance 1e-4: 0.0019 % of the peak force at 2 ms, 0.0030 % at 3 ms, 0.0086 %
+/// at 10 ms) and, in the curves, rejects far more steps (125 k against 16 k over 260 s).
+pub const DEFAULT_MAX_STEP_WITH_DERIVATIVES: f64 = 2e-3;
 /// The default smallest communication step, s.
 pub const DEFAULT_MIN_STEP: f64 = 1e-6;
 /// `--min-step` is at least this many rounding units (ulps) of the stop time.
@@ -108,6 +117,10 @@ pub struct AutoStep {
     pub min_step: f64,
     /// Largest communication step, s (`None`: the output grid's step).
     pub max_step: Option<f64>,
+    /// Without `max_step`: a default bound below the output grid's step, s (no warning where
+    /// the grid is shorter; never below `min_step`), e.g.
+    /// [`DEFAULT_MAX_STEP_WITH_DERIVATIVES`].
+    pub default_max_step: Option<f64>,
     /// Every step a whole multiple of this, s (`--step-quantum`; `None`: any length). The
     /// output interval must be a multiple of it; `min_step` is rounded up and `max_step` down
     /// to multiples.
@@ -130,6 +143,7 @@ impl AutoStep {
             tolerance,
             min_step: DEFAULT_MIN_STEP,
             max_step: None,
+            default_max_step: None,
             quantum: None,
             first_step: None,
             replay: None,
@@ -180,7 +194,11 @@ impl AutoStep {
                 );
             }
         }
-        let cap = self.max_step.map_or(grid, |m| m.min(grid));
+        let cap = match (self.max_step, self.default_max_step) {
+            (Some(m), _) => m.min(grid),
+            (None, Some(d)) if d.is_finite() && d > 0.0 => d.max(self.min_step).min(grid),
+            (None, _) => grid,
+        };
         if cap < self.min_step {
             match self.max_step {
                 Some(m) if m < grid => bail!(
@@ -1156,6 +1174,26 @@ mod tests {
         // Without a quantum the bounds are as given.
         let b = AutoStep::new(1e-4).check(0.01, 260.0).unwrap();
         assert_eq!((b.min_step, b.max_step, b.quanta), (1e-6, 0.01, None));
+    }
+
+    #[test]
+    fn a_default_max_step_bounds_the_step_below_the_output_interval_only() {
+        let with = |max_step, default, min_step, grid| {
+            let a = AutoStep {
+                max_step,
+                default_max_step: default,
+                min_step,
+                ..AutoStep::new(1e-4)
+            };
+            a.check(grid, 260.0).unwrap().max_step
+        };
+        // Input derivatives' 2 ms below a 10 ms grid; a grid shorter than it wins; a given
+        // --max-step wins over it; never below --min-step.
+        assert_eq!(with(None, Some(2e-3), 1e-6, 0.01), 2e-3);
+        assert_eq!(with(None, Some(2e-3), 1e-6, 1e-3), 1e-3);
+        assert_eq!(with(Some(5e-3), Some(2e-3), 1e-6, 0.01), 5e-3);
+        assert_eq!(with(None, Some(2e-3), 4e-3, 0.01), 4e-3);
+        assert_eq!(with(None, None, 1e-6, 0.01), 0.01);
     }
 
     #[test]

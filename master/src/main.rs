@@ -8,8 +8,8 @@ use anyhow::{anyhow, Context as _, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 
 use master::engine::autostep::{
-    check_capable, AutoStep, DEFAULT_MIN_STEP, DEFAULT_TOLERANCE,
-    DEFAULT_TOLERANCE_WITH_DERIVATIVES,
+    check_capable, AutoStep, DEFAULT_MAX_STEP_WITH_DERIVATIVES, DEFAULT_MIN_STEP,
+    DEFAULT_TOLERANCE, DEFAULT_TOLERANCE_WITH_DERIVATIVES,
 };
 use master::engine::{Engine, Order, Setup};
 use master::fmu::Fmu;
@@ -66,13 +66,14 @@ fn parse_step(s: &str) -> Result<StepArg, String> {
 struct AutoArgs {
     /// With --step auto: the largest accepted coupling-error estimate (the largest change of a
     /// coupling input over a step, in units of its nominal; docs/master.md; default 1e-4, with
-    /// --input-derivatives 3e-5: the first-order predictor's error then).
+    /// --input-derivatives 3e-4: the first-order predictor's error then).
     #[arg(long, allow_negative_numbers = true)]
     tolerance: Option<f64>,
     /// With --step auto: the smallest communication step, s (default 1e-6).
     #[arg(long, allow_negative_numbers = true)]
     min_step: Option<f64>,
-    /// With --step auto: the largest communication step, s (default: the output interval).
+    /// With --step auto: the largest communication step, s (default: the output interval; with
+    /// --input-derivatives 2 ms, or the output interval if shorter).
     #[arg(long, allow_negative_numbers = true)]
     max_step: Option<f64>,
     /// With --step auto: every step a whole multiple of this, s (default: any length); the
@@ -96,6 +97,8 @@ impl AutoArgs {
             StepArg::Auto => Ok(Some(AutoStep {
                 min_step: self.min_step.unwrap_or(DEFAULT_MIN_STEP),
                 max_step: self.max_step,
+                default_max_step: (self.max_step.is_none() && self.input_derivatives)
+                    .then_some(DEFAULT_MAX_STEP_WITH_DERIVATIVES),
                 quantum: self.step_quantum,
                 ..AutoStep::new(self.tolerance.unwrap_or(if self.input_derivatives {
                     DEFAULT_TOLERANCE_WITH_DERIVATIVES

@@ -166,3 +166,38 @@ fn rollback_with_derivatives_leaves_no_trace() {
     );
     assert_replay_matches(&system(), 2.0, &out, &dir.path().join("replay"), 1e-4, true);
 }
+
+/// The defaults of --step auto follow the flag: with --input-derivatives tolerance 3e-4 and
+/// the largest step 2 ms (measured on strategy d, docs/master.md), without it 1e-4 and the
+/// output interval (10 ms here); a given --max-step or --tolerance wins.
+#[test]
+fn auto_step_defaults_follow_input_derivatives() {
+    let dir = tempfile::tempdir().unwrap();
+    let bounds = |name: &str, extra: &[&str]| {
+        let mut args = vec!["--step", "auto"];
+        args.extend_from_slice(extra);
+        let (_, s) = error(&dir.path().join(name), &args);
+        let a = &s["autostep"];
+        (
+            a["tolerance"].as_f64().unwrap(),
+            a["max_step"].as_f64().unwrap(),
+            a["largest_step"].as_f64().unwrap(),
+        )
+    };
+    let (tol, max, largest) = bounds("d", &["--input-derivatives"]);
+    assert_eq!((tol, max), (3e-4, 2e-3));
+    assert!(largest <= 2e-3 * (1.0 + 1e-12), "{largest}");
+    let (tol, max, _) = bounds("h", &[]);
+    assert_eq!((tol, max), (1e-4, 0.01));
+    let (tol, max, _) = bounds(
+        "given",
+        &[
+            "--input-derivatives",
+            "--max-step",
+            "5e-3",
+            "--tolerance",
+            "1e-3",
+        ],
+    );
+    assert_eq!((tol, max), (1e-3, 5e-3));
+}
