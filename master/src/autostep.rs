@@ -89,17 +89,19 @@ pub const INTERPOLATION_ORDER: i32 = 1;
 pub const DEFAULT_TOLERANCE: f64 = 1e-4;
 /// The default tolerance with input derivatives (`--input-derivatives`), with
 /// [`DEFAULT_MAX_STEP_WITH_DERIVATIVES`]: on the reference system (strategy d) the loosest
-/// measured (3e-5 .. 1e-3) whose difference over 0-12 s from fixed 0.025 ms (with input
-/// derivatives: the converged reference, docs/master.md) is no larger than fixed 0.1 ms's in
-/// every Coupling item (issue 16's accuracy target); over 260 s it costs what fixed 1 ms does
-/// (the wall-time target). Below about 2e-4 the estimate in the curves' flange contact does not
-/// fall with the step (the boundary forces carry the wheelsets' oscillation), and the steps
-/// pile up at `--min-step`.
+/// measured at a 2 ms bound (1e-4, 2e-4, 3e-4) whose difference over 0-12 s from fixed 0.025 ms
+/// (with input derivatives: the converged reference, docs/master.md) is no larger than fixed
+/// 0.1 ms's in every Coupling item (issue 16's accuracy target); over 260 s it costs what fixed
+/// 1 ms does (the wall-time target). Below about 2e-4 the estimate in the curves' flange contact
+/// does not fall with the step (the boundary forces carry the wheelsets' oscillation), and the
+/// steps pile up at `--min-step` (1e-4: 48965 forced over 260 s, 2e-4: 48). Chosen on that
+/// scenario: another system may want another.
 pub const DEFAULT_TOLERANCE_WITH_DERIVATIVES: f64 = 3e-4;
 /// The default largest step with input derivatives, s (without: the output interval): at 3 ms
 /// and more the first-order predictor's estimate misses part of the error (over 0-12 s on
 /// strategy d, tolerance 1e-4: 0.0019 % of the peak force at 2 ms, 0.0030 % at 3 ms, 0.0086 %
-/// at 10 ms) and, in the curves, rejects far more steps (125 k against 16 k over 260 s).
+/// at 10 ms) and, in the curves, rejects far more steps (tolerance 2e-4 over 260 s: 36 k at
+/// 2 ms, 125 k at 3 ms).
 pub const DEFAULT_MAX_STEP_WITH_DERIVATIVES: f64 = 2e-3;
 /// The default smallest communication step, s.
 pub const DEFAULT_MIN_STEP: f64 = 1e-6;
@@ -118,7 +120,7 @@ pub struct AutoStep {
     /// Largest communication step, s (`None`: the output grid's step).
     pub max_step: Option<f64>,
     /// Without `max_step`: a default bound below the output grid's step, s (no warning where
-    /// the grid is shorter; never below `min_step`), e.g.
+    /// the grid is shorter; at least one quantum; ignored when below `min_step`), e.g.
     /// [`DEFAULT_MAX_STEP_WITH_DERIVATIVES`].
     pub default_max_step: Option<f64>,
     /// Every step a whole multiple of this, s (`--step-quantum`; `None`: any length). The
@@ -196,7 +198,11 @@ impl AutoStep {
         }
         let cap = match (self.max_step, self.default_max_step) {
             (Some(m), _) => m.min(grid),
-            (None, Some(d)) if d.is_finite() && d > 0.0 => d.max(self.min_step).min(grid),
+            // At least one quantum; ignored (the output interval) below --min-step, which would
+            // otherwise pin every step to the smallest.
+            (None, Some(d)) if d.is_finite() && d >= self.min_step => {
+                d.max(self.quantum.unwrap_or(0.0)).min(grid)
+            }
             (None, _) => grid,
         };
         if cap < self.min_step {
@@ -962,7 +968,10 @@ impl Engine {
                         num(t_next - t),
                         terms[worst].source,
                         match stopped_after {
-                            Some(k) => format!(", before component {} stepped", k + 2),
+                            Some(k) => format!(
+                                ", before FMU \"{}\" stepped",
+                                comps[k + 1].inst.instance_name()
+                            ),
                             None => String::new(),
                         },
                         num(h_new)
@@ -1188,12 +1197,20 @@ mod tests {
             a.check(grid, 260.0).unwrap().max_step
         };
         // Input derivatives' 2 ms below a 10 ms grid; a grid shorter than it wins; a given
-        // --max-step wins over it; never below --min-step.
+        // --max-step wins over it; below --min-step it is ignored (the grid bounds).
         assert_eq!(with(None, Some(2e-3), 1e-6, 0.01), 2e-3);
         assert_eq!(with(None, Some(2e-3), 1e-6, 1e-3), 1e-3);
         assert_eq!(with(Some(5e-3), Some(2e-3), 1e-6, 0.01), 5e-3);
-        assert_eq!(with(None, Some(2e-3), 4e-3, 0.01), 4e-3);
+        assert_eq!(with(None, Some(2e-3), 4e-3, 0.01), 0.01);
         assert_eq!(with(None, None, 1e-6, 0.01), 0.01);
+        // A quantum above it: one quantum, not a refusal naming a --max-step nobody gave.
+        let a = AutoStep {
+            default_max_step: Some(2e-3),
+            quantum: Some(5e-3),
+            ..AutoStep::new(1e-4)
+        };
+        let b = a.check(0.01, 260.0).unwrap();
+        assert_eq!((b.max_step, b.quanta.unwrap().n_max), (5e-3, 1));
     }
 
     #[test]

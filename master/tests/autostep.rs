@@ -167,6 +167,8 @@ fn rollback_leaves_no_trace() {
     let out = dir.path().join("auto");
     let (_, _, summary, _) = run(&out, "1", &["--step", "auto", "--tolerance", "1e-3"]);
     assert!(summary["autostep"]["rejected"].as_u64().unwrap() >= 1);
+    // Early ones too (B not stepped, only A restored): they leave no trace either.
+    assert!(summary["autostep"]["rejected_early"].as_u64().unwrap() >= 1);
     assert_replay_matches(
         &system(),
         1.0,
@@ -565,6 +567,12 @@ fn rollback_in_strategy_d(fmus: &Path, derivs: bool) {
         later >= 1,
         "derivatives {derivs}: no rejection after the first step: {s:?}"
     );
+    // Early rejections among them (the wagon group not stepped, only TrainLTD restored).
+    let early = s.autostep.as_ref().map_or(0, |a| a.rejected_early);
+    assert!(
+        early >= 1,
+        "derivatives {derivs}: no early rejection: {s:?}"
+    );
     let ends = read_history(&out.join("steps.csv")).unwrap();
     let replay = dir.path().join("replay");
     let r = run_with(
@@ -608,14 +616,14 @@ fn under_gauss_seidel_a_step_is_rejected_before_the_later_fmus_step() {
     // is too long: measured, every rejection (28 of 28) is an early one.
     assert!(early >= 1 && early <= rejected, "{a}");
     assert_eq!(
-        stderr.matches("before component 2 stepped").count() as u64,
+        stderr.matches("before FMU \"B\" stepped").count() as u64,
         early,
         "{stderr}"
     );
     // Each message names the deviation that rejected the step: an early one A's x.
     for line in stderr
         .lines()
-        .filter(|l| l.contains("before component 2 stepped"))
+        .filter(|l| l.contains("before FMU \"B\" stepped"))
     {
         assert!(
             line.contains("FMU \"A\" (Oscillator.fmu) output \"x\""),

@@ -164,6 +164,11 @@ fn rollback_with_derivatives_leaves_no_trace() {
         summary["autostep"]["rejected"].as_u64().unwrap() >= 1,
         "{summary}"
     );
+    // Early ones among them: B not stepped, no derivative left pending in it.
+    assert!(
+        summary["autostep"]["rejected_early"].as_u64().unwrap() >= 1,
+        "{summary}"
+    );
     assert_replay_matches(&system(), 2.0, &out, &dir.path().join("replay"), 1e-4, true);
 }
 
