@@ -475,17 +475,11 @@ fn source_name(comps: &[Comp], slot: usize) -> String {
         .unwrap_or_else(|| format!("bus slot {slot}"))
 }
 
-/// The error norm of the module doc and the term that gives it (the first if none deviates);
-/// `Err(i)`: term i's value after the step is not finite (NaN or infinite), which no step size
-/// mends.
-#[cfg(test)]
-fn estimate(terms: &[Term], before: &[f64], after: &[f64]) -> Result<(f64, usize), usize> {
-    estimate_predicted(terms, before, after, |_| 0.0, |_| true)
-}
-
-/// [`estimate`] against the first-order predictor: term i's deviation is
-/// |y(t + h) - y(t) - `predicted(i)`|, the change its input was given over the step (0 held),
-/// over the terms that `counted` selects.
+/// The error norm of the module doc against the first-order predictor, and the term that
+/// gives it (the first if none deviates): term i's deviation is |y(t + h) - y(t) -
+/// `predicted(i)`|, the change its input was given over the step (0 held), over the terms that
+/// `counted` selects; `Err(i)`: term i's value after the step is not finite (NaN or infinite),
+/// which no step size mends.
 #[inline]
 fn estimate_predicted(
     terms: &[Term],
@@ -561,7 +555,11 @@ pub fn proposal_p(used: f64, proposed: f64, err: f64, tol: f64, rejected: bool, 
 }
 
 /// One communication step of every component from `t` to `t + h` (s), as the fixed loop's
-/// `Sequential` steps them, with `noSetFMUStatePriorToCurrentPoint = no_set_prior`.
+/// `Sequential` steps them, with `noSetFMUStatePriorToCurrentPoint = no_set_prior`; under
+/// Gauss-Seidel, after each component but the last, `stop(k, bus)` (k the index of the
+/// component just stepped, its outputs on the bus) may end the step there: `Ok(Some(k))`, the
+/// later components not stepped; `Ok(None)`: every component stepped. Jacobi steps every
+/// component whatever `stop` says.
 #[inline]
 fn step_all(
     comps: &mut [Comp],
@@ -570,14 +568,19 @@ fn step_all(
     t: f64,
     h: f64,
     no_set_prior: bool,
-) -> Result<(), CallError> {
+    stop: impl Fn(usize, &Bus) -> bool,
+) -> Result<Option<usize>, CallError> {
     match order {
         Order::GaussSeidel => {
-            for c in comps.iter_mut() {
+            let last = comps.len().saturating_sub(1);
+            for (k, c) in comps.iter_mut().enumerate() {
                 c.set_inputs(bus)?;
                 c.set_table_inputs(t)?;
                 c.inst.do_step_with(t, h, no_set_prior)?;
                 c.get_outputs(bus)?;
+                if k < last && stop(k, bus) {
+                    return Ok(Some(k));
+                }
             }
         }
         Order::Jacobi => {
@@ -589,35 +592,6 @@ fn step_all(
             for c in comps.iter_mut() {
                 c.get_outputs(bus)?;
             }
-        }
-    }
-    Ok(())
-}
-
-/// One communication step as [`step_all`] takes it under Gauss-Seidel, but after each
-/// component but the last `stop(k, bus)` (k the index of the component just stepped, its
-/// outputs on the bus) may end it there: `Ok(Some(k))`, the later components not stepped;
-/// `Ok(None)`: every component stepped. Jacobi steps every component whatever `stop` says.
-#[inline]
-fn step_checked(
-    comps: &mut [Comp],
-    order: Order,
-    bus: &mut Bus,
-    t: f64,
-    h: f64,
-    stop: impl Fn(usize, &Bus) -> bool,
-) -> Result<Option<usize>, CallError> {
-    if order == Order::Jacobi {
-        return step_all(comps, order, bus, t, h, false).map(|()| None);
-    }
-    let last = comps.len().saturating_sub(1);
-    for (k, c) in comps.iter_mut().enumerate() {
-        c.set_inputs(bus)?;
-        c.set_table_inputs(t)?;
-        c.inst.do_step_with(t, h, false)?;
-        c.get_outputs(bus)?;
-        if k < last && stop(k, bus) {
-            return Ok(Some(k));
         }
     }
     Ok(None)
@@ -897,15 +871,22 @@ impl Engine {
                     // before the others step (the rest of the terms can only raise a maximum):
                     // a rejection then costs the first components' step only. Not at the
                     // smallest step, which is taken whatever the estimate.
-                    let early = order == Order::GaussSeidel && !smallest;
-                    let stepped =
-                        step_checked(comps, order, &mut self.bus, t, t_next - t, |k, bus| {
+                    let early = !smallest;
+                    let stepped = step_all(
+                        comps,
+                        order,
+                        &mut self.bus,
+                        t,
+                        t_next - t,
+                        false,
+                        |k, bus| {
                             early
                                 && matches!(
                                     estimate_on(&terms, &before.real, bus, derivs, k),
                                     Ok((e, _)) if e > tol
                                 )
-                        });
+                        },
+                    );
                     let stopped_after = match stepped {
                         Ok(k) => k,
                         Err(e) => {
@@ -1042,7 +1023,15 @@ impl Engine {
                     None => bail!("replay: no step end after {} s", num(t)),
                 };
                 self.bus.begin_step(t_next - t);
-                if let Err(e) = step_all(comps, self.order, &mut self.bus, t, t_next - t, true) {
+                if let Err(e) = step_all(
+                    comps,
+                    self.order,
+                    &mut self.bus,
+                    t,
+                    t_next - t,
+                    true,
+                    |_, _| false,
+                ) {
                     return match e.ended_at {
                         Some(t_end) => self.ended(comps, &e, t_end),
                         None => Err(e.into()),
@@ -1242,12 +1231,19 @@ mod tests {
     #[test]
     fn a_non_finite_value_is_no_estimate() {
         let t = terms_from(&[0, 1]);
-        assert_eq!(estimate(&t, &[1.0, 0.0], &[0.5, 0.5]), Ok((1.0, 1)));
-        assert_eq!(estimate(&t, &[0.0, 0.0], &[0.0, f64::NAN]), Err(1));
-        assert_eq!(estimate(&t, &[0.0, 0.0], &[f64::INFINITY, 0.0]), Err(0));
+        let estimate = |before: [f64; 2], after: [f64; 2]| {
+            let bus = Bus {
+                real: after.to_vec(),
+                ..Bus::default()
+            };
+            estimate_on(&t, &before, &bus, false, usize::MAX)
+        };
+        assert_eq!(estimate([1.0, 0.0], [0.5, 0.5]), Ok((1.0, 1)));
+        assert_eq!(estimate([0.0, 0.0], [0.0, f64::NAN]), Err(1));
+        assert_eq!(estimate([0.0, 0.0], [f64::INFINITY, 0.0]), Err(0));
         // An overflowing difference of finite values is a large estimate, not an error.
         assert_eq!(
-            estimate(&t, &[-f64::MAX, 0.0], &[f64::MAX, 0.0]),
+            estimate([-f64::MAX, 0.0], [f64::MAX, 0.0]),
             Ok((f64::INFINITY, 0))
         );
     }

@@ -97,7 +97,9 @@ impl AutoArgs {
             StepArg::Auto => Ok(Some(AutoStep {
                 min_step: self.min_step.unwrap_or(DEFAULT_MIN_STEP),
                 max_step: self.max_step,
-                default_max_step: (self.max_step.is_none() && self.input_derivatives)
+                // Only where no --max-step is given (AutoStep::check).
+                default_max_step: self
+                    .input_derivatives
                     .then_some(DEFAULT_MAX_STEP_WITH_DERIVATIVES),
                 quantum: self.step_quantum,
                 ..AutoStep::new(self.tolerance.unwrap_or(if self.input_derivatives {
