@@ -470,3 +470,68 @@ fn dimensions_read_from_toml_require_every_key() {
         .to_string();
     assert!(e.contains("missing field"), "{e}");
 }
+
+/// The rigid pose touches both rails and no point lies below its rail, also where the yawed
+/// flange's gap minimum is hard to sample: S1002 / UIC60 on the wagon's wheelset (its search
+/// settings) at 25-40 mrad of yaw near the root-to-flank transition (|y| 5.8-6.4 mm), where the
+/// sampled flank gap (two fixed-point iterations of the circle angle) lay more than the search
+/// margin above the root's although its refined minimum was lower, so the roll was solved
+/// against the root and the flank then stood up to 87 um below the rail (about half the 143 um
+/// static Hertz approach of a 32.5 t axle: a load the table passed on as an approach). Bound
+/// 0.1 um (the roll iteration's residual is 1e-12 m, a refined minimum's location error a few
+/// nanometres).
+#[test]
+fn the_rigid_pose_has_no_point_below_the_rail_at_large_yaw() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("resources");
+    let text = std::fs::read_to_string(dir.join("wagon.toml")).unwrap();
+    let s = fmu_wagons::contact::wheelset::ContactSettings::from_toml_section(&text, "wagon.toml")
+        .unwrap();
+    let wheel = read_profile(&dir.join(&s.wheel_profile)).unwrap();
+    let rail = read_profile(&dir.join(&s.rail_profile)).unwrap();
+    let g = WheelsetGeometry::new(&wheel, &rail, s.track, s.search).unwrap();
+    let mut worst = (0.0f64, 0.0, 0.0);
+    let mut untouched = (0.0f64, 0.0, 0.0);
+    for yaw in [0.025, 0.03, 0.035, 0.04, -0.035] {
+        let mut guess = 0.0;
+        for k in 0..=120 {
+            for sign in [-1.0, 1.0] {
+                let y = sign * (5.8e-3 + 5e-6 * k as f64);
+                let c = g.solve(y, yaw, guess).unwrap();
+                guess = c.roll;
+                for side in [Side::Left, Side::Right] {
+                    let lowest = c
+                        .wheel(side)
+                        .points()
+                        .iter()
+                        .map(|p| p.gap)
+                        .fold(f64::INFINITY, f64::min);
+                    if lowest < worst.0 {
+                        worst = (lowest, y, yaw);
+                    }
+                    if lowest > untouched.0 {
+                        untouched = (lowest, y, yaw);
+                    }
+                }
+            }
+        }
+    }
+    eprintln!(
+        "lowest point {:.2} um at y {:.4} mm, yaw {}; a wheel's smallest gap up to {:.2} um (y {:.4} mm, yaw {})",
+        worst.0 * 1e6,
+        worst.1 * 1e3,
+        worst.2,
+        untouched.0 * 1e6,
+        untouched.1 * 1e3,
+        untouched.2
+    );
+    assert!(
+        worst.0 > -1e-7,
+        "a point {:.2} um below the rail",
+        -worst.0 * 1e6
+    );
+    assert!(
+        untouched.0 < 1e-7,
+        "a wheel {:.2} um above its rail",
+        untouched.0 * 1e6
+    );
+}

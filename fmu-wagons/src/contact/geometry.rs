@@ -699,9 +699,9 @@ impl WheelsetGeometry {
     }
 
     /// Smallest gap of one wheel and d(gap)/d(roll) there.
-    fn min_gap(&self, side: Side, pose: &Pose) -> Option<(f64, f64, GapPoint)> {
+    fn min_gap(&self, side: Side, pose: &Pose, margin: f64) -> Option<(f64, f64, GapPoint)> {
         let mut buf = [dummy_gap(); MAX_MINIMA];
-        let n = self.minima(side, pose, SEARCH_MARGIN, &mut buf);
+        let n = self.minima(side, pose, margin, &mut buf);
         if n == 0 {
             return None;
         }
@@ -723,22 +723,48 @@ impl WheelsetGeometry {
         yaw: f64,
         roll_guess: f64,
     ) -> Result<WheelsetContact, GeometryError> {
+        let c = self.solve_with_margin(y, yaw, roll_guess, SEARCH_MARGIN)?;
+        // The roll iteration compares each wheel's smallest gap among the sampled minima within
+        // SEARCH_MARGIN of the lowest sample; where the samples' approximate circle angle
+        // overstates a minimum by more (a steep flank at large yaw: S1002 / UIC60 at 25-40
+        // mrad near 6.05 mm, by over 0.15 mm), the roll is solved against the wrong point and
+        // the assembled pose, which refines every minimum within the two-point tolerance, has
+        // a point below the rail. Then solve again refining those too (slower, so only there).
+        let below = [Side::Left, Side::Right]
+            .into_iter()
+            .any(|side| c.wheel(side).points().iter().any(|p| p.gap < -1e-9));
+        if below {
+            let wide = self.settings.two_point_tolerance + SEARCH_MARGIN;
+            return self.solve_with_margin(y, yaw, c.roll, wide);
+        }
+        Ok(c)
+    }
+
+    /// [`Self::solve`] with the roll iteration refining the sampled minima within `margin` (m)
+    /// of the lowest sample.
+    fn solve_with_margin(
+        &self,
+        y: f64,
+        yaw: f64,
+        roll_guess: f64,
+        margin: f64,
+    ) -> Result<WheelsetContact, GeometryError> {
         let eval = |roll: f64| -> Result<(f64, f64, f64), GeometryError> {
             let pose = Pose::new(y, yaw, roll);
-            let (gl, dl, _) = self
-                .min_gap(Side::Left, &pose)
-                .ok_or(GeometryError::NoContact {
-                    side: "left",
-                    y,
-                    yaw,
-                })?;
-            let (gr, dr, _) = self
-                .min_gap(Side::Right, &pose)
-                .ok_or(GeometryError::NoContact {
-                    side: "right",
-                    y,
-                    yaw,
-                })?;
+            let (gl, dl, _) =
+                self.min_gap(Side::Left, &pose, margin)
+                    .ok_or(GeometryError::NoContact {
+                        side: "left",
+                        y,
+                        yaw,
+                    })?;
+            let (gr, dr, _) =
+                self.min_gap(Side::Right, &pose, margin)
+                    .ok_or(GeometryError::NoContact {
+                        side: "right",
+                        y,
+                        yaw,
+                    })?;
             Ok((gl - gr, dl - dr, gl))
         };
         const TOL: f64 = 1e-12; // m, residual of the two gaps
