@@ -506,3 +506,71 @@ fn lean_evaluation_equals_the_full_one_bit_for_bit() {
     // the poses include flange contact (Y above 20 kN on a wheel)
     assert!(flanging > 50, "{flanging} flanging poses");
 }
+
+/// At a fixed loaded height and roll (pressed 150 um below the rigid pose at |y| = 6.19 mm, on
+/// the flange root), a wheelset moved toward its flanging rail across the root-to-flank jump of
+/// the touching point (6.21-6.25 mm, by yaw): every material point of the flanging wheel on
+/// the root and flank moves into the rail (its normal has a lateral component toward it), so
+/// the lateral part of the flanging wheel's normal forces, `sum N sin(delta)`, can only grow
+/// with the shift. Past the jump the rigid pose climbs steeply (its centre rises ~17 um per um
+/// of shift at 8.5 mrad), so a loaded wheelset there lies far below its rigid pose, and the
+/// points the table takes from the rigid pose must keep the root and the flank loaded there: a
+/// table that resolves the jump but drops the root past it (a development branch did: the
+/// force fell by half within 10 um, and a flanging wheelset of the group was kicked over its
+/// flange at a curve exit, 30.65 s into strategy d) fails this. Bound: no fall above 0.5 kN
+/// between 0.4 um steps (the interpolated points move along the wheel with the shift, so the
+/// sum is monotone only to that), over 80 um from the root onto the flank; yaw on a row (0)
+/// and between rows (+-8.5, 13.7 mrad), both wheels.
+#[test]
+fn the_flanging_wheel_pushed_toward_its_rail_at_a_fixed_pose_is_pushed_back_harder() {
+    static MODEL: OnceLock<WheelsetContactModel> = OnceLock::new();
+    let m = MODEL.get_or_init(|| {
+        let mut s = settings();
+        s.table.y_max = 0.008;
+        s.table.yaw_max = 0.02;
+        s.table.yaw_nodes = 5;
+        WheelsetContactModel::new(&s, &common::crate_dir()).unwrap()
+    });
+    for (yaw, sign) in [(0.0, 1.0), (-0.0085, -1.0), (0.0085, 1.0), (0.0137, -1.0)] {
+        // the flanging wheel: left (index 0) for y > 0
+        let w = if sign > 0.0 { 0 } else { 1 };
+        let flange_push = |y: f64, z: f64, roll: f64| {
+            let pose = WheelsetPose { y, z, roll, yaw };
+            let f = m.evaluate(&pose, &rolling(20.0), 0.0, f64::NAN).unwrap();
+            let wheel = &f.wheels[w];
+            wheel.points[..wheel.count]
+                .iter()
+                .map(|p| p.normal_force * p.contact_angle.sin())
+                .sum::<f64>()
+        };
+        let y0 = sign * 6.19e-3;
+        let c = m.table().lookup(y0, yaw).unwrap();
+        let (z, roll) = (c.z - 150e-6, c.roll);
+        let mut worst = (0.0f64, y0);
+        let mut prev = flange_push(y0, z, roll);
+        let first = prev;
+        for k in 1..=200 {
+            let y = y0 + sign * 0.4e-6 * k as f64;
+            let f = flange_push(y, z, roll);
+            if prev - f > worst.0 {
+                worst = (prev - f, y);
+            }
+            prev = f;
+        }
+        eprintln!(
+            "yaw {yaw}: sum N sin(delta) {:.1} -> {:.1} kN over 80 um; largest fall {:.3} kN per \
+             0.4 um at y = {:.4} mm",
+            first / 1e3,
+            prev / 1e3,
+            worst.0 / 1e3,
+            worst.1 * 1e3
+        );
+        assert!(
+            worst.0 < 500.0,
+            "yaw {yaw}: the flanging wheel's push fell by {} N at y = {}",
+            worst.0,
+            worst.1
+        );
+        assert!(prev > first, "yaw {yaw}: {first} N -> {prev} N");
+    }
+}
