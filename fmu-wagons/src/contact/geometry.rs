@@ -353,8 +353,14 @@ const MAX_MINIMA: usize = 8;
 
 /// A sampled gap minimum more than this above the lowest sample cannot hold the smallest gap:
 /// sampling at step h misses a minimum by at most kappa h^2 / 8, 6e-7 m for kappa = 130 1/m
-/// (rail corner plus flange) and h = 0.2 mm; 1e-5 m leaves a wide margin up to h = 0.8 mm.
+/// (rail corner plus flange) and h = 0.2 mm; 1e-5 m leaves a wide margin up to h = 0.8 mm. (The
+/// samples' circle angle is only approximate, two iterations; where that overstates a minimum
+/// by more, `solve` notices a point below the rail and solves again with the wide margin.)
 const SEARCH_MARGIN: f64 = 1e-5;
+
+/// Half-range of the circle angle searched where the circle-angle iteration fails (rad): a
+/// flange contact at 40 mrad of yaw leads the axle by about 0.1 rad.
+const CIRCLE_T_MAX: f64 = 0.3;
 
 /// Contact geometry solver: the two profiles placed on the track.
 #[derive(Debug, Clone)]
@@ -512,9 +518,15 @@ impl WheelsetGeometry {
         self.gap_at_iter(side, pose, s, wheel, 10)
     }
 
-    /// [`Self::gap_at`] with at most `iterations` steps of the yawed circle-angle iteration (each
-    /// gains a factor < 0.05; the gap is stationary in the angle, so 2 steps give the gap to
-    /// ~1e-7 m for sampling).
+    /// [`Self::gap_at`] with at most `iterations` steps of the yawed circle-angle iteration (on
+    /// the rail head each gains a factor < 0.05, and the gap is stationary in the angle, so 2
+    /// steps give the gap to ~1e-7 m for sampling). On the gauge corner at large yaw the
+    /// iteration does not contract (S1002 / UIC60 at 35 mrad, y = 6 mm: at a flange circle it
+    /// settled on t = 0.007, where the circle's lowest point over the rail is at t ~ 0.1, about
+    /// 24 mm ahead of the axle, and reported 13 mm of gap for a point 0.37 mm below the rail),
+    /// or its start at t = 0 lies
+    /// beside the rail though the led circle reaches it: then the circle is searched
+    /// ([`Self::circle_minimum`]).
     fn gap_at_iter(
         &self,
         side: Side,
@@ -542,22 +554,132 @@ impl WheelsetGeometry {
         let mut t = 0.0;
         let mut p = point(t);
         let mut s_rail = sigma * p[1] - self.rail_origin;
-        let mut rail = self.rail.at(s_rail)?;
+        let Some(mut rail) = self.rail.at(s_rail) else {
+            // the circle's lowest point beside the rail: a yawed flange whose contact leads
+            // the axle may still reach it, if the rail lies within the circle's lateral reach
+            // over the searched angles (most such samples, the field side of the tread, do not)
+            let (lo, hi) = self.rail.s_range();
+            let miss = (lo - s_rail).max(s_rail - hi);
+            let reach = radius * (CIRCLE_T_MAX.sin() * pose.u[1].abs() + pose.w[1].abs());
+            return if pose.u[1] != 0.0 && miss < reach {
+                self.circle_minimum(side, pose, s, wheel)
+            } else {
+                None
+            };
+        };
         if pose.u[1] != 0.0 {
-            // fixed point t = f(t) contracting by ~ r sin(psi) * rail curvature (< 0.05)
+            // fixed point t = f(t), contracting by ~ r sin(psi) * rail curvature: < 0.05 on the
+            // rail head, but not on the gauge corner at large yaw (0.48 m x 0.035 x 77 1/m times
+            // the slope's factor), where it wanders off; then the circle is searched instead
+            let mut last_step = f64::INFINITY;
             for _ in 0..iterations {
                 let hp = -rail.dv; // height slope along s_rail
                 let t_new = (sigma * hp * pose.u[1]).atan2(pose.w[2] - sigma * hp * pose.w[1]);
-                let done = (t_new - t).abs() < 1e-13;
+                let step = (t_new - t).abs();
+                let done = step < 1e-13;
+                if step > 1e-9 && step > 0.3 * last_step {
+                    return self.circle_minimum(side, pose, s, wheel);
+                }
+                last_step = step;
                 t = t_new;
                 p = point(t);
                 s_rail = sigma * p[1] - self.rail_origin;
-                rail = self.rail.at(s_rail)?;
+                let Some(r) = self.rail.at(s_rail) else {
+                    return self.circle_minimum(side, pose, s, wheel);
+                };
+                rail = r;
                 if done {
                     break;
                 }
             }
         }
+        Some(GapPoint {
+            gap: p[2] + rail.v,
+            s_wheel: s,
+            s_rail,
+            p,
+            wheel,
+            rail,
+            radius,
+            angle: t,
+        })
+    }
+
+    /// The lowest point of the wheel circle at `s` over the rail where the circle-angle
+    /// iteration does not contract or leaves the rail: the smallest gap over a scan of the
+    /// circle angle within +-0.3 rad (a flange contact at 40 mrad leads by about 0.1 rad),
+    /// refined by Brent's method around the best sample.
+    fn circle_minimum(
+        &self,
+        side: Side,
+        pose: &Pose,
+        s: f64,
+        wheel: LocalShape,
+    ) -> Option<GapPoint> {
+        const FAR: f64 = 1.0e3;
+        const T_MAX: f64 = CIRCLE_T_MAX;
+        const SCAN: usize = 12;
+        let sigma = side.sigma();
+        let radius = self.dims.nominal_radius + wheel.v - self.wheel_v0;
+        let lat = sigma * (self.taping_line + s);
+        let point = |t: f64| {
+            let (st, ct) = t.sin_cos();
+            [
+                pose.axle[0] * lat + radius * (st * pose.u[0] - ct * pose.w[0]),
+                pose.y + pose.axle[1] * lat + radius * (st * pose.u[1] - ct * pose.w[1]),
+                pose.axle[2] * lat + radius * (st * pose.u[2] - ct * pose.w[2]),
+            ]
+        };
+        let gap = |t: f64| {
+            let p = point(t);
+            self.rail
+                .at(sigma * p[1] - self.rail_origin)
+                .map_or(FAR, |r| p[2] + r.v)
+        };
+        let h = 2.0 * T_MAX / SCAN as f64;
+        let (mut best, mut tb) = (FAR, 0.0);
+        for k in 0..=SCAN {
+            let t = -T_MAX + h * k as f64;
+            let g = gap(t);
+            if g < best {
+                (best, tb) = (g, t);
+            }
+        }
+        if best >= FAR {
+            return None;
+        }
+        // Newton on d gap / dt = 0 from the best sample (the gap is smooth in t there: a few
+        // steps), Brent's method within the sample's neighbours if that fails
+        let newton = || -> Option<f64> {
+            let mut t = tb;
+            for _ in 0..8 {
+                let (st, ct) = t.sin_cos();
+                let p = point(t);
+                let r = self.rail.at(sigma * p[1] - self.rail_origin)?;
+                let d1 = [0, 1, 2].map(|i| radius * (ct * pose.u[i] + st * pose.w[i]));
+                let d2 = [0, 1, 2].map(|i| radius * (-st * pose.u[i] + ct * pose.w[i]));
+                let g1 = d1[2] + r.dv * sigma * d1[1];
+                let g2 = d2[2] + r.ddv * d1[1] * d1[1] + r.dv * sigma * d2[1];
+                if !(g2 > 0.0) {
+                    return None;
+                }
+                let step = g1 / g2;
+                t -= step;
+                if (t - tb).abs() > h {
+                    return None;
+                }
+                if step.abs() < 1e-13 {
+                    return Some(t);
+                }
+            }
+            None
+        };
+        let t =
+            newton().unwrap_or_else(|| search::brent_minimize(gap, tb - h, tb + h, 1e-12, 100).0);
+        let t = if gap(t) <= best { t } else { tb };
+        let p = point(t);
+        let s_rail = sigma * p[1] - self.rail_origin;
+        let rail = self.rail.at(s_rail)?;
         Some(GapPoint {
             gap: p[2] + rail.v,
             s_wheel: s,
@@ -2047,4 +2169,103 @@ pub fn flange_contact_onset(
         prev = y;
     }
     Ok(None)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::profile::read_profile;
+    use crate::contact::wheelset::ContactSettings;
+
+    fn wagon_geometry() -> WheelsetGeometry {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources");
+        let text = std::fs::read_to_string(dir.join("wagon.toml")).unwrap();
+        let s = ContactSettings::from_toml_section(&text, "wagon.toml").unwrap();
+        let wheel = read_profile(&dir.join(&s.wheel_profile)).unwrap();
+        let rail = read_profile(&dir.join(&s.rail_profile)).unwrap();
+        WheelsetGeometry::new(&wheel, &rail, s.track, s.search).unwrap()
+    }
+
+    /// The lowest point of the wheel circle at wheel coordinate `s` over the rail, found
+    /// independently of the solver's circle-angle iteration: a dense scan of the circle angle
+    /// over +-0.3 rad (the lead of a flange contact at 40 mrad is about 0.1 rad) and a golden
+    /// section around the best sample.
+    fn lowest_on_circle(g: &WheelsetGeometry, side: Side, pose: &Pose, s: f64) -> Option<f64> {
+        let wheel = g.wheel.at(s)?;
+        let sigma = side.sigma();
+        let radius = g.dims.nominal_radius + wheel.v - g.wheel_v0;
+        let lat = sigma * (g.taping_line + s);
+        let gap = |t: f64| -> f64 {
+            let (st, ct) = t.sin_cos();
+            let py = pose.y + pose.axle[1] * lat + radius * (st * pose.u[1] - ct * pose.w[1]);
+            let pz = pose.axle[2] * lat + radius * (st * pose.u[2] - ct * pose.w[2]);
+            g.rail
+                .at(sigma * py - g.rail_origin)
+                .map_or(f64::INFINITY, |r| pz + r.v)
+        };
+        let n = 600;
+        let (mut best, mut tb) = (f64::INFINITY, 0.0);
+        for k in 0..=n {
+            let t = -0.3 + 0.6 * k as f64 / n as f64;
+            let v = gap(t);
+            if v < best {
+                (best, tb) = (v, t);
+            }
+        }
+        if !best.is_finite() {
+            return None;
+        }
+        let (mut a, mut b) = (tb - 0.001, tb + 0.001);
+        let r = 0.5 * (5f64.sqrt() - 1.0);
+        for _ in 0..80 {
+            let (c, d) = (b - r * (b - a), a + r * (b - a));
+            if gap(c) < gap(d) {
+                b = d;
+            } else {
+                a = c;
+            }
+        }
+        Some(gap(0.5 * (a + b)).min(best))
+    }
+
+    /// Every wheel circle clears the rail at the rigid pose the solver returns, checked with
+    /// the independent minimisation over the circle angle above, over the flange region at
+    /// 25-40 mrad of yaw (where the yawed flange's lowest point leads the axle by ~24 mm on a
+    /// rail slope of 2.8: the solver's fixed-point iteration for the circle angle does not
+    /// contract there and missed it, leaving the flange up to 0.8 mm below the rail at 40 mrad
+    /// while it reported the wheel touching on its root). Bound 0.1 um (the roll iteration's
+    /// residual is 1e-12 m, a refined minimum's location a few nanometres).
+    #[test]
+    fn every_wheel_circle_clears_the_rail_at_the_rigid_pose_at_large_yaw() {
+        let g = wagon_geometry();
+        let mut worst = (0.0f64, 0.0, 0.0, 0.0);
+        for yaw in [0.025, 0.03, 0.035, 0.04, -0.035] {
+            for k in 0..=15 {
+                let y = 5.5e-3 + 1e-4 * k as f64;
+                for y in [y, -y] {
+                    let c = g.solve(y, yaw, 0.0).unwrap();
+                    let pose = Pose::new(y, yaw, c.roll);
+                    for side in [Side::Left, Side::Right] {
+                        for i in 0..=125 {
+                            let s = -0.045 + 2e-4 * i as f64;
+                            if let Some(low) = lowest_on_circle(&g, side, &pose, s) {
+                                let gap = low + c.z;
+                                if gap < worst.0 {
+                                    worst = (gap, y, yaw, s);
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            worst.0 > -1e-7,
+            "a wheel {:.1} um below the rail at y {:.2} mm, yaw {}, s {:.1} mm",
+            -worst.0 * 1e6,
+            worst.1 * 1e3,
+            worst.2,
+            worst.3 * 1e3
+        );
+    }
 }
