@@ -660,7 +660,8 @@ impl WheelsetGeometry {
                 let d2 = [0, 1, 2].map(|i| radius * (-st * pose.u[i] + ct * pose.w[i]));
                 let g1 = d1[2] + r.dv * sigma * d1[1];
                 let g2 = d2[2] + r.ddv * d1[1] * d1[1] + r.dv * sigma * d2[1];
-                if !(g2 > 0.0) {
+                // not a minimum there (or NaN): leave it to Brent
+                if g2.is_nan() || g2 <= 0.0 {
                     return None;
                 }
                 let step = g1 / g2;
