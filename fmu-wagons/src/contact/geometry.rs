@@ -334,6 +334,26 @@ impl Pose {
     }
 }
 
+/// The wheel circle at one wheel coordinate in a pose: centre on the axle and radius (m).
+struct WheelCircle<'a> {
+    pose: &'a Pose,
+    centre: [f64; 3],
+    radius: f64,
+}
+
+impl WheelCircle<'_> {
+    /// The circle's point at circle angle `t` (rad; 0 straight below the axle), track frame.
+    fn point(&self, t: f64) -> [f64; 3] {
+        let (st, ct) = t.sin_cos();
+        let (u, w) = (&self.pose.u, &self.pose.w);
+        [
+            self.centre[0] + self.radius * (st * u[0] - ct * w[0]),
+            self.centre[1] + self.radius * (st * u[1] - ct * w[1]),
+            self.centre[2] + self.radius * (st * u[2] - ct * w[2]),
+        ]
+    }
+}
+
 /// The gap evaluated at one wheel coordinate.
 #[derive(Debug, Clone, Copy)]
 struct GapPoint {
@@ -518,6 +538,49 @@ impl WheelsetGeometry {
         self.gap_at_iter(side, pose, s, wheel, 10)
     }
 
+    /// The circle of the `side` wheel at wheel coordinate `s` in `pose`.
+    fn wheel_circle<'a>(
+        &self,
+        side: Side,
+        pose: &'a Pose,
+        s: f64,
+        wheel: &LocalShape,
+    ) -> WheelCircle<'a> {
+        let lat = side.sigma() * (self.taping_line + s);
+        WheelCircle {
+            pose,
+            centre: [
+                pose.axle[0] * lat,
+                pose.y + pose.axle[1] * lat,
+                pose.axle[2] * lat,
+            ],
+            radius: self.dims.nominal_radius + wheel.v - self.wheel_v0,
+        }
+    }
+
+    /// The gap point of `circle` at angle `t` over the rail found there (`rail` at `s_rail`).
+    #[allow(clippy::too_many_arguments)]
+    fn circle_gap_point(
+        circle: &WheelCircle,
+        s: f64,
+        wheel: LocalShape,
+        t: f64,
+        p: [f64; 3],
+        s_rail: f64,
+        rail: LocalShape,
+    ) -> GapPoint {
+        GapPoint {
+            gap: p[2] + rail.v,
+            s_wheel: s,
+            s_rail,
+            p,
+            wheel,
+            rail,
+            radius: circle.radius,
+            angle: t,
+        }
+    }
+
     /// [`Self::gap_at`] with at most `iterations` steps of the yawed circle-angle iteration (on
     /// the rail head each gains a factor < 0.05, and the gap is stationary in the angle, so 2
     /// steps give the gap to ~1e-7 m for sampling). On the gauge corner at large yaw the
@@ -536,21 +599,9 @@ impl WheelsetGeometry {
         iterations: usize,
     ) -> Option<GapPoint> {
         let sigma = side.sigma();
-        let radius = self.dims.nominal_radius + wheel.v - self.wheel_v0;
-        let lat = sigma * (self.taping_line + s);
-        let c = [
-            pose.axle[0] * lat,
-            pose.y + pose.axle[1] * lat,
-            pose.axle[2] * lat,
-        ];
-        let point = |t: f64| {
-            let (st, ct) = t.sin_cos();
-            [
-                c[0] + radius * (st * pose.u[0] - ct * pose.w[0]),
-                c[1] + radius * (st * pose.u[1] - ct * pose.w[1]),
-                c[2] + radius * (st * pose.u[2] - ct * pose.w[2]),
-            ]
-        };
+        let circle = self.wheel_circle(side, pose, s, &wheel);
+        let radius = circle.radius;
+        let point = |t: f64| circle.point(t);
         let mut t = 0.0;
         let mut p = point(t);
         let mut s_rail = sigma * p[1] - self.rail_origin;
@@ -593,16 +644,9 @@ impl WheelsetGeometry {
                 }
             }
         }
-        Some(GapPoint {
-            gap: p[2] + rail.v,
-            s_wheel: s,
-            s_rail,
-            p,
-            wheel,
-            rail,
-            radius,
-            angle: t,
-        })
+        Some(Self::circle_gap_point(
+            &circle, s, wheel, t, p, s_rail, rail,
+        ))
     }
 
     /// The lowest point of the wheel circle at `s` over the rail where the circle-angle
@@ -620,16 +664,9 @@ impl WheelsetGeometry {
         const T_MAX: f64 = CIRCLE_T_MAX;
         const SCAN: usize = 12;
         let sigma = side.sigma();
-        let radius = self.dims.nominal_radius + wheel.v - self.wheel_v0;
-        let lat = sigma * (self.taping_line + s);
-        let point = |t: f64| {
-            let (st, ct) = t.sin_cos();
-            [
-                pose.axle[0] * lat + radius * (st * pose.u[0] - ct * pose.w[0]),
-                pose.y + pose.axle[1] * lat + radius * (st * pose.u[1] - ct * pose.w[1]),
-                pose.axle[2] * lat + radius * (st * pose.u[2] - ct * pose.w[2]),
-            ]
-        };
+        let circle = self.wheel_circle(side, pose, s, &wheel);
+        let radius = circle.radius;
+        let point = |t: f64| circle.point(t);
         let gap = |t: f64| {
             let p = point(t);
             self.rail
@@ -681,16 +718,9 @@ impl WheelsetGeometry {
         let p = point(t);
         let s_rail = sigma * p[1] - self.rail_origin;
         let rail = self.rail.at(s_rail)?;
-        Some(GapPoint {
-            gap: p[2] + rail.v,
-            s_wheel: s,
-            s_rail,
-            p,
-            wheel,
-            rail,
-            radius,
-            angle: t,
-        })
+        Some(Self::circle_gap_point(
+            &circle, s, wheel, t, p, s_rail, rail,
+        ))
     }
 
     fn gap_at_s(&self, side: Side, pose: &Pose, s: f64) -> Option<GapPoint> {
