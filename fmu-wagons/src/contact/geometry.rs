@@ -587,9 +587,8 @@ impl WheelsetGeometry {
     /// iteration does not contract (S1002 / UIC60 at 35 mrad, y = 6 mm: at a flange circle it
     /// settled on t = 0.007, where the circle's lowest point over the rail is at t ~ 0.1, about
     /// 24 mm ahead of the axle, and reported 13 mm of gap for a point 0.37 mm below the rail),
-    /// or its start at t = 0 lies
-    /// beside the rail though the led circle reaches it: then the circle is searched
-    /// ([`Self::circle_minimum`]).
+    /// or its start at t = 0 lies beside the rail though the led circle reaches it: then the
+    /// circle is searched ([`Self::circle_minimum`]).
     fn gap_at_iter(
         &self,
         side: Side,
@@ -613,7 +612,7 @@ impl WheelsetGeometry {
             let miss = (lo - s_rail).max(s_rail - hi);
             let reach = radius * (CIRCLE_T_MAX.sin() * pose.u[1].abs() + pose.w[1].abs());
             return if pose.u[1] != 0.0 && miss < reach {
-                self.circle_minimum(side, pose, s, wheel)
+                self.circle_minimum(side, &circle, s, wheel)
             } else {
                 None
             };
@@ -629,14 +628,14 @@ impl WheelsetGeometry {
                 let step = (t_new - t).abs();
                 let done = step < 1e-13;
                 if step > 1e-9 && step > 0.3 * last_step {
-                    return self.circle_minimum(side, pose, s, wheel);
+                    return self.circle_minimum(side, &circle, s, wheel);
                 }
                 last_step = step;
                 t = t_new;
                 p = point(t);
                 s_rail = sigma * p[1] - self.rail_origin;
                 let Some(r) = self.rail.at(s_rail) else {
-                    return self.circle_minimum(side, pose, s, wheel);
+                    return self.circle_minimum(side, &circle, s, wheel);
                 };
                 rail = r;
                 if done {
@@ -656,7 +655,7 @@ impl WheelsetGeometry {
     fn circle_minimum(
         &self,
         side: Side,
-        pose: &Pose,
+        circle: &WheelCircle,
         s: f64,
         wheel: LocalShape,
     ) -> Option<GapPoint> {
@@ -664,7 +663,7 @@ impl WheelsetGeometry {
         const T_MAX: f64 = CIRCLE_T_MAX;
         const SCAN: usize = 12;
         let sigma = side.sigma();
-        let circle = self.wheel_circle(side, pose, s, &wheel);
+        let pose = circle.pose;
         let radius = circle.radius;
         let point = |t: f64| circle.point(t);
         let gap = |t: f64| {
@@ -718,9 +717,7 @@ impl WheelsetGeometry {
         let p = point(t);
         let s_rail = sigma * p[1] - self.rail_origin;
         let rail = self.rail.at(s_rail)?;
-        Some(Self::circle_gap_point(
-            &circle, s, wheel, t, p, s_rail, rail,
-        ))
+        Some(Self::circle_gap_point(circle, s, wheel, t, p, s_rail, rail))
     }
 
     fn gap_at_s(&self, side: Side, pose: &Pose, s: f64) -> Option<GapPoint> {
