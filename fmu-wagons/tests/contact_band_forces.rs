@@ -34,7 +34,8 @@ fn setup() -> &'static Setup {
     static SETUP: OnceLock<Setup> = OnceLock::new();
     SETUP.get_or_init(|| {
         let (s, w, r) = common::wagon_loaded_pose_settings();
-        let model = WheelsetContactModel::new(&s, &common::crate_dir()).unwrap();
+        let model = WheelsetContactModel::new(&common::table_only(s.clone()), &common::crate_dir())
+            .unwrap();
         let geometry = WheelsetGeometry::new(&w, &r, s.track, s.search).unwrap();
         let strips = WheelStrips::new(&geometry, STRIPS).unwrap();
         let modulus =

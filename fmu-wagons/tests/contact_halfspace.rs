@@ -442,7 +442,7 @@ fn setup() -> &'static Setup {
         s.table.y_max = 0.008;
         s.table.yaw_max = 0.02;
         s.table.yaw_nodes = 5;
-        let model = WheelsetContactModel::new(&s, &dir).unwrap();
+        let model = WheelsetContactModel::new(&common::table_only(s.clone()), &dir).unwrap();
         let w = read_profile(&dir.join(&s.wheel_profile)).unwrap();
         let r = read_profile(&dir.join(&s.rail_profile)).unwrap();
         let geometry = WheelsetGeometry::new(&w, &r, s.track, s.search).unwrap();

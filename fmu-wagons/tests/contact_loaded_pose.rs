@@ -37,7 +37,8 @@ fn setup() -> &'static Setup {
     static SETUP: OnceLock<Setup> = OnceLock::new();
     SETUP.get_or_init(|| {
         let (s, w, r) = common::wagon_loaded_pose_settings();
-        let model = WheelsetContactModel::new(&s, &common::crate_dir()).unwrap();
+        let model = WheelsetContactModel::new(&common::table_only(s.clone()), &common::crate_dir())
+            .unwrap();
         // the reference samples the gap 10 times finer than the table's search (20 um): a
         // minimum just born beside its ridge is narrower than the search's 0.2 mm, and the
         // sampled search sees it only once the two are a sample apart

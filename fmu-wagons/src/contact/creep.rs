@@ -1347,8 +1347,9 @@ pub struct SpinSolution {
     pub evaluations: usize,
 }
 
-/// Most contact points per wheelset (two per wheel).
-pub const MAX_POINTS: usize = 4;
+/// Most contact points per wheelset: two from the table on one wheel, and on the other, in the
+/// flange band, its Kik-Piotrowski patches.
+pub const MAX_POINTS: usize = 2 + super::kik_piotrowski::MAX_PATCHES;
 
 /// The wheelset's spin speed from the axle-torque balance (no drive, no brake):
 /// `Σ_i (-r_i fx_i + mz_i n_y,i) = spin_up_torque`, where `spin_up_torque = I_y a / r0` (N m) is

@@ -36,10 +36,11 @@ use super::creep::{
     PointForces, WheelSide, WheelsetMotion, MAX_POINTS,
 };
 use super::geometry::{
-    ContactTable, GeometryError, LeanContact, LookupError, SearchSettings, Side, TableSettings,
-    TrackWheelset, WheelsetGeometry,
+    ContactTable, GeometryError, LeanContact, LookupError, SearchSettings, Side, StripAtPose,
+    StripError, StripSettings, TableSettings, TrackWheelset, WheelStrips, WheelsetGeometry,
 };
 use super::hertz::{ContactModulus, HertzError, HertzShape, RelativeCurvatures};
+use super::kik_piotrowski::{KikPiotrowski, KpError, KpPatches, Strips, MAX_PATCHES};
 use super::profile::{read_profile, ProfileError};
 
 /// The creep-force law and its parameters.
@@ -86,11 +87,40 @@ pub struct ContactSettings {
     pub search: SearchSettings,
     /// Contact table range and resolution.
     pub table: TableSettings,
+    /// The flanging wheel's contact at its own pose (strips and Kik-Piotrowski).
+    pub band: BandSettings,
     /// Viscous damping of each loaded contact point along its normal, N s/m: the normal force
     /// is `K_H delta^1.5 + c delta'`, never below zero. Hertz alone is elastic, and the wheelset bouncing and
     /// rolling on its contacts (about 220 Hz) would otherwise ring undamped.
     pub normal_damping: f64,
 }
+
+/// The flange band's normal contact at the wheelset's own pose: the `[contact.band]` section.
+///
+/// Once the wheelset has shifted toward a wheel's flange by more than `handover_start`, that
+/// wheel's normal contact is taken from its strips' gaps at the pose
+/// ([`WheelStrips::overlap_regions`]) with Kik & Piotrowski's model on them
+/// ([`KikPiotrowski`]), in place of the table's Hertz points (whose linearised approach makes a
+/// wall and a fall in the root-to-flank band, |y| 6.1-6.3 mm on S1002 / UIC60). Between
+/// `handover_start` and `handover_end` the wheelset's forces are blended from the two
+/// evaluations with a C1 weight, so the force field stays continuous.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BandSettings {
+    /// Lateral shift |y| (m) toward the flanging wheel where the hand-over to the strips
+    /// begins.
+    pub handover_start: f64,
+    /// |y| (m) where the flanging wheel's contact is the strips' alone (> `handover_start`).
+    pub handover_end: f64,
+    /// Kik-Piotrowski's virtual-penetration factor epsilon (-), in (0, 1]: 0.55 in their paper.
+    pub virtual_penetration: f64,
+    /// The strips along the wheel profile.
+    pub strips: StripSettings,
+}
+
+/// Most strips one wheel's overlap regions may hold in the step loop (a buffer on the stack:
+/// 100 mm of profile at 0.25 mm strips).
+pub const MAX_BAND_STRIPS: usize = 400;
 
 impl ContactSettings {
     /// The settings from the `[contact]` table of a parsed wagon data file (`origin` names the
@@ -188,6 +218,12 @@ pub enum ContactError {
     /// The contact geometry could not be set up or tabulated.
     #[error("contact geometry: {0}")]
     Geometry(#[from] GeometryError),
+    /// The flanging wheel's strips at the pose failed (settings [contact.band.strips]).
+    #[error("flange band strips ([contact.band.strips]): {0}")]
+    Strips(#[from] StripError),
+    /// Kik-Piotrowski's normal contact on the strips failed.
+    #[error("flange band normal contact (Kik-Piotrowski): {0}")]
+    KikPiotrowski(#[from] KpError),
 }
 
 impl ContactError {
@@ -245,8 +281,9 @@ pub struct WheelForces {
     pub vertical: f64,
     /// Number of loaded contact points.
     pub loaded_points: usize,
-    /// The wheel's contact points (`count` valid), field side first.
-    pub points: [PointContact; 2],
+    /// The wheel's contact points (`count` valid), field side first: the table's points, or
+    /// on a wheel in the flange band the Kik-Piotrowski patches (their centroids).
+    pub points: [PointContact; MAX_PATCHES],
     /// Number of valid entries of `points` (loaded or not).
     pub count: usize,
 }
@@ -314,6 +351,30 @@ pub struct WheelsetContactModel {
     creep: CreepModel,
     nominal_radius: f64,
     normal_damping: f64,
+    band: BandModel,
+}
+
+/// The flange band's contact ([`BandSettings`]): the geometry the strips are evaluated on, the
+/// strips, Kik-Piotrowski's model and the hand-over range.
+#[derive(Debug, Clone)]
+struct BandModel {
+    geometry: WheelsetGeometry,
+    strips: WheelStrips,
+    kp: KikPiotrowski,
+    /// |y| where the hand-over begins and ends, m.
+    start: f64,
+    end: f64,
+}
+
+impl BandModel {
+    /// The flanging wheel (left for y > 0) and its weight in the blend: 0 up to
+    /// `start`, 1 from `end`, `3 t^2 - 2 t^3` between (C1, so the forces' slope is continuous
+    /// too).
+    fn weight(&self, y: f64) -> (Side, f64) {
+        let side = if y > 0.0 { Side::Left } else { Side::Right };
+        let t = ((y.abs() - self.start) / (self.end - self.start)).clamp(0.0, 1.0);
+        (side, t * t * (3.0 - 2.0 * t))
+    }
 }
 
 fn join(base: &Path, p: &Path) -> PathBuf {
@@ -382,11 +443,35 @@ impl WheelsetContactModel {
         })?;
         let kalker = KalkerTable::load(&join(base_dir, &settings.kalker_table))?;
         let creep = CreepModel::new(&settings.material, &kalker, law)?;
+        let b = &settings.band;
+        if !(b.handover_start.is_finite() && b.handover_start > 0.0) {
+            return Err(bad(
+                "band.handover_start",
+                format!("= {} m: must be positive and finite", b.handover_start),
+            ));
+        }
+        if !(b.handover_end.is_finite() && b.handover_end > b.handover_start) {
+            return Err(bad(
+                "band.handover_end",
+                format!(
+                    "= {} m: must be finite and above band.handover_start = {} m",
+                    b.handover_end, b.handover_start
+                ),
+            ));
+        }
+        let band = BandModel {
+            strips: WheelStrips::new(&geometry, b.strips)?,
+            kp: KikPiotrowski::new(modulus, b.virtual_penetration)?,
+            geometry,
+            start: b.handover_start,
+            end: b.handover_end,
+        };
         Ok(Self {
             table,
             creep,
             nominal_radius: settings.track.nominal_radius,
             normal_damping: settings.normal_damping,
+            band,
         })
     }
 
@@ -439,6 +524,12 @@ impl WheelsetContactModel {
 
     /// Both evaluations: `details` receives each point's results when given (the full path);
     /// inlined into each caller, so the lean path's `None` removes the detail code.
+    ///
+    /// Off the flange band (|y| up to [`BandSettings::handover_start`]) every point is the
+    /// table's; beyond [`BandSettings::handover_end`] the flanging wheel's are its
+    /// Kik-Piotrowski patches; between, the two evaluations' forces, moments, Y, Q and spin
+    /// speeds are blended by the band's weight (both satisfy the same spin balance, so the blend
+    /// does too). The details there are those of the evaluation with the larger weight.
     #[inline(always)]
     fn evaluate_impl(
         &self,
@@ -446,7 +537,68 @@ impl WheelsetContactModel {
         motion: &WheelsetMotion,
         spin_up_torque: f64,
         spin_guess: f64,
+        details: Option<&mut WheelsetForces>,
+    ) -> Result<WheelsetLoads, ContactError> {
+        let (side, w) = self.band.weight(pose.y);
+        if w == 0.0 || w.is_nan() {
+            // NaN: the pose check inside names it
+            return self.evaluate_points(pose, motion, spin_up_torque, spin_guess, details, None);
+        }
+        if w == 1.0 {
+            let band = Some(side);
+            return self.evaluate_points(pose, motion, spin_up_torque, spin_guess, details, band);
+        }
+        let (table_details, band_details) = if w < 0.5 {
+            (details, None)
+        } else {
+            (None, details)
+        };
+        let a = self.evaluate_points(
+            pose,
+            motion,
+            spin_up_torque,
+            spin_guess,
+            table_details,
+            None,
+        )?;
+        let b = self.evaluate_points(
+            pose,
+            motion,
+            spin_up_torque,
+            spin_guess,
+            band_details,
+            Some(side),
+        )?;
+        let mix = |x: f64, y: f64| x + w * (y - x);
+        let mut out = WheelsetLoads {
+            force: std::array::from_fn(|j| mix(a.force[j], b.force[j])),
+            moment: std::array::from_fn(|j| mix(a.moment[j], b.moment[j])),
+            wheels: a.wheels,
+            spin_speed: mix(a.spin_speed, b.spin_speed),
+        };
+        for (o, (wa, wb)) in out.wheels.iter_mut().zip(a.wheels.iter().zip(&b.wheels)) {
+            o.lateral = mix(wa.lateral, wb.lateral);
+            o.vertical = mix(wa.vertical, wb.vertical);
+            o.loaded_points = if w < 0.5 {
+                wa.loaded_points
+            } else {
+                wb.loaded_points
+            };
+        }
+        Ok(out)
+    }
+
+    /// One evaluation: every wheel's points from the table, but the `band` wheel's (if any)
+    /// from its strips at the pose with Kik-Piotrowski.
+    #[inline(always)]
+    fn evaluate_points(
+        &self,
+        pose: &WheelsetPose,
+        motion: &WheelsetMotion,
+        spin_up_torque: f64,
+        spin_guess: f64,
         mut details: Option<&mut WheelsetForces>,
+        band: Option<Side>,
     ) -> Result<WheelsetLoads, ContactError> {
         for (name, value) in [
             ("pose.y", pose.y),
@@ -502,6 +654,40 @@ impl WheelsetContactModel {
                 Side::Left => WheelSide::Left,
                 Side::Right => WheelSide::Right,
             };
+            if band == Some(side) {
+                let patches = self.band_wheel(side, pose, wheel.points())?;
+                if let Some(d) = details.as_deref_mut() {
+                    d.wheels[w].count = patches.len;
+                }
+                for (k, q) in patches.items[..patches.len].iter().enumerate() {
+                    kin[n_loaded] = ContactPointKinematics {
+                        side: wside,
+                        ..q.kinematics
+                    };
+                    let (frame, position) = kin[n_loaded].frame_and_position();
+                    geometry[n_loaded] = (frame, position);
+                    let rho = to_track(position);
+                    let nrm = to_track(frame.n);
+                    let vy = motion.lateral_velocity + motion.yaw_rate * rho[0]
+                        - motion.roll_rate * rho[2];
+                    let vz = motion.vertical_velocity + motion.roll_rate * rho[1];
+                    let approach_rate = -(vy * nrm[1] + vz * nrm[2]);
+                    let elastic = q.kinematics.normal_force;
+                    let normal = (elastic + self.normal_damping * approach_rate).max(0.0);
+                    kin[n_loaded].normal_force = normal;
+                    owner[n_loaded] = (w, k);
+                    if let Some(d) = details.as_deref_mut() {
+                        let slot = &mut d.wheels[w].points[k];
+                        slot.approach = q.penetration;
+                        slot.gap = 0.0;
+                        slot.contact_angle = q.contact_angle;
+                        slot.normal_force = normal;
+                        slot.semi_axes = q.kinematics.semi_axes;
+                    }
+                    n_loaded += 1;
+                }
+                continue;
+            }
             if let Some(d) = details.as_deref_mut() {
                 d.wheels[w].count = wheel.count;
             }
@@ -619,6 +805,110 @@ impl WheelsetContactModel {
         Ok(out)
     }
 
+    /// The `side` wheel's Kik-Piotrowski patches at `pose`, its strips' overlap regions seeded
+    /// by the table's points `seeds` there. Each patch becomes a contact point at its
+    /// force-weighted centroid (the strips' point, contact angle and radius interpolated there,
+    /// so it moves continuously), with the patch's equivalent ellipse and its elastic normal
+    /// force (`kinematics.normal_force`; the caller adds the damping). No allocation: the
+    /// strips live in buffers of [`MAX_BAND_STRIPS`] on the stack.
+    #[inline(never)]
+    fn band_wheel(
+        &self,
+        side: Side,
+        pose: &WheelsetPose,
+        seeds: &[super::geometry::LeanPoint],
+    ) -> Result<BandPatches, ContactError> {
+        let b = &self.band;
+        let mut seed = [0.0; 2];
+        let n_seeds = seeds.len().min(2);
+        for (s, p) in seed.iter_mut().zip(seeds) {
+            *s = p.s_wheel;
+        }
+        let mut strips = [StripAtPose::default(); MAX_BAND_STRIPS];
+        let n = b.strips.overlap_regions(
+            &b.geometry,
+            side,
+            pose.y,
+            pose.yaw,
+            pose.z,
+            pose.roll,
+            &seed[..n_seeds],
+            &mut strips,
+        )?;
+        let strips = &strips[..n];
+        let mut centre = [0.0; MAX_BAND_STRIPS];
+        let mut width = [0.0; MAX_BAND_STRIPS];
+        let mut overlap = [0.0; MAX_BAND_STRIPS];
+        let mut curvature = [0.0; MAX_BAND_STRIPS];
+        for (j, q) in strips.iter().enumerate() {
+            centre[j] = q.arc;
+            width[j] = q.width;
+            overlap[j] = q.overlap;
+            curvature[j] = q.rolling_curvature;
+        }
+        let mut share = [0.0; MAX_BAND_STRIPS];
+        let patches: KpPatches = b.kp.solve(
+            &Strips {
+                centre: &centre[..n],
+                width: &width[..n],
+                overlap: &overlap[..n],
+                rolling_curvature: &curvature[..n],
+            },
+            &mut share[..n],
+        )?;
+        let wside = match side {
+            Side::Left => WheelSide::Left,
+            Side::Right => WheelSide::Right,
+        };
+        let attitude = WheelsetMotion {
+            yaw: pose.yaw,
+            roll: pose.roll,
+            ..Default::default()
+        };
+        let mut out = BandPatches::default();
+        for patch in patches.as_slice() {
+            if patch.normal_force <= 0.0 {
+                continue;
+            }
+            // the two strips around the centroid (adjacent: a patch's strips are contiguous)
+            let range = patch.contact_strips();
+            let mut j = range.start;
+            while j + 2 < range.end && centre[j + 1] < patch.centroid {
+                j += 1;
+            }
+            let (p0, p1) = if j + 1 < range.end {
+                (&strips[j], &strips[j + 1])
+            } else {
+                (&strips[j], &strips[j])
+            };
+            let t = if p1.arc > p0.arc {
+                ((patch.centroid - p0.arc) / (p1.arc - p0.arc)).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let lerp = |a: f64, b: f64| a + t * (b - a);
+            let rho: [f64; 3] = std::array::from_fn(|i| lerp(p0.rho[i], p1.rho[i]));
+            let contact_angle = lerp(p0.contact_angle, p1.contact_angle);
+            let (lateral_position, lead_angle, axle_contact_angle) =
+                super::creep::wheel_point_angles(wside, &attitude, rho, contact_angle);
+            out.items[out.len] = BandPatch {
+                kinematics: ContactPointKinematics {
+                    side: wside,
+                    lateral_position,
+                    rolling_radius: lerp(p0.rolling_radius, p1.rolling_radius),
+                    contact_angle: axle_contact_angle,
+                    lead_angle,
+                    semi_axes: [patch.ellipse.a, patch.ellipse.b],
+                    normal_force: patch.normal_force,
+                },
+                contact_angle,
+                penetration: patch.penetration,
+            };
+            out.len += 1;
+        }
+        Ok(out)
+    }
+
     /// Viscous normal damping per contact point, N s/m.
     pub fn normal_damping(&self) -> f64 {
         self.normal_damping
@@ -664,6 +954,46 @@ impl WheelsetContactModel {
                 limit,
             },
         })
+    }
+}
+
+/// One Kik-Piotrowski patch of a wheel in the flange band as a contact point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct BandPatch {
+    /// At the patch's centroid, with its equivalent ellipse and elastic normal force.
+    kinematics: ContactPointKinematics,
+    /// Track-frame contact angle at the centroid, rad.
+    contact_angle: f64,
+    /// The patch's penetration (deepest overlap), m.
+    penetration: f64,
+}
+
+/// The loaded patches of one wheel, in profile order (field side first).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct BandPatches {
+    len: usize,
+    items: [BandPatch; MAX_PATCHES],
+}
+
+impl Default for BandPatches {
+    fn default() -> Self {
+        let none = BandPatch {
+            kinematics: ContactPointKinematics {
+                side: WheelSide::Left,
+                lateral_position: 0.0,
+                rolling_radius: 0.0,
+                contact_angle: 0.0,
+                lead_angle: 0.0,
+                semi_axes: [0.0; 2],
+                normal_force: 0.0,
+            },
+            contact_angle: 0.0,
+            penetration: 0.0,
+        };
+        Self {
+            len: 0,
+            items: [none; MAX_PATCHES],
+        }
     }
 }
 

@@ -70,6 +70,14 @@ pub fn wagon_loaded_pose_settings() -> (ContactSettings, Profile, Profile) {
     (s, w, r)
 }
 
+/// `s` with the flange band's hand-over ([contact.band]) moved beyond any table (|y| 1-2 m):
+/// the table's Hertz points on every wheel everywhere, for the tests that measure the table.
+pub fn table_only(mut s: ContactSettings) -> ContactSettings {
+    s.band.handover_start = 1.0;
+    s.band.handover_end = 2.0;
+    s
+}
+
 /// `table`'s interpolated rigid pose at (y, yaw) lowered by `depth` (m), same roll.
 pub fn lowered(table: &ContactTable, y: f64, yaw: f64, depth: f64) -> WheelsetPose {
     let c = table.lookup_lean(y, yaw).unwrap();

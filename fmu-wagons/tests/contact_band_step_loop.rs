@@ -1,0 +1,252 @@
+//! The flange band's contact in the model the step loop calls (`WheelsetContactModel`, the
+//! `[contact.band]` settings of tests/data/contact.toml, as the wagon's): the flanging wheel's
+//! normal contact is handed over from the table's Hertz points to its strips at the pose with
+//! Kik-Piotrowski between |y| = 5.6 and 5.9 mm, the two evaluations blended there. Checked:
+//! off the hand-over the model is exactly one of the two; where it blends the two agree (so the
+//! blend changes little); through the blend the forces are continuous; and pushed into the
+//! flange at a fixed height and roll, where the table's points make a wall and a fall, the
+//! model's push has neither.
+
+mod common;
+
+use std::sync::OnceLock;
+
+use fmu_wagons::contact::creep::WheelsetMotion;
+use fmu_wagons::contact::wheelset::{
+    ContactSettings, WheelsetContactModel, WheelsetLoads, WheelsetPose,
+};
+
+struct Setup {
+    /// the data file's hand-over
+    model: WheelsetContactModel,
+    /// the table's points only
+    table: WheelsetContactModel,
+    /// the strips on the flanging wheel wherever |y| > 2 um
+    band: WheelsetContactModel,
+    settings: ContactSettings,
+}
+
+fn setup() -> &'static Setup {
+    static SETUP: OnceLock<Setup> = OnceLock::new();
+    SETUP.get_or_init(|| {
+        let (s, _, _) = common::wagon_loaded_pose_settings();
+        let dir = common::crate_dir();
+        let mut band = s.clone();
+        band.band.handover_start = 1e-6;
+        band.band.handover_end = 2e-6;
+        Setup {
+            model: WheelsetContactModel::new(&s, &dir).unwrap(),
+            table: WheelsetContactModel::new(&common::table_only(s.clone()), &dir).unwrap(),
+            band: WheelsetContactModel::new(&band, &dir).unwrap(),
+            settings: s,
+        }
+    })
+}
+
+/// Rolling at 20 m/s, nothing across the rails (no normal damping).
+fn rolling() -> WheelsetMotion {
+    WheelsetMotion {
+        forward_speed: 20.0,
+        ..Default::default()
+    }
+}
+
+fn loads(model: &WheelsetContactModel, pose: &WheelsetPose) -> WheelsetLoads {
+    model
+        .evaluate_loads(pose, &rolling(), 0.0, f64::NAN)
+        .unwrap()
+}
+
+/// The flanging wheel's index (left for y > 0).
+fn flanging(y: f64) -> usize {
+    if y > 0.0 {
+        0
+    } else {
+        1
+    }
+}
+
+fn lowered(y: f64, yaw: f64, depth: f64) -> WheelsetPose {
+    common::lowered(setup().model.table(), y, yaw, depth)
+}
+
+const YAWS: [f64; 5] = [-0.02, -0.01, 0.0, 0.01, 0.02];
+
+/// Up to `handover_start` the model is the table's, bit for bit; from `handover_end` the
+/// strips' on the flanging wheel, bit for bit (both wheels, both signs of y).
+#[test]
+fn off_the_handover_the_model_is_one_of_the_two() {
+    let s = setup();
+    let (start, end) = (s.settings.band.handover_start, s.settings.band.handover_end);
+    let mut checked = 0;
+    for sign in [1.0, -1.0] {
+        for yaw in YAWS {
+            for k in 0..=40 {
+                let y = sign * 1e-4 * k as f64;
+                let pose = lowered(y, yaw, 1.5e-4);
+                let m = loads(&s.model, &pose);
+                let reference = if y.abs() <= start {
+                    loads(&s.table, &pose)
+                } else if y.abs() >= end {
+                    loads(&s.band, &pose)
+                } else {
+                    continue;
+                };
+                assert_eq!(m, reference, "y {y} yaw {yaw}");
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 350, "{checked}");
+}
+
+/// Where the two are blended (|y| 5.6-5.9 mm, yaw +-20 mrad, the wheelset 100-200 um below the
+/// table's rigid pose) the strips' Q on the flanging wheel is within 10 % of the table's, and
+/// their Y within 6 % of that Q, so the blend moves the forces by no more than the two
+/// models' known errors: Kik-Piotrowski's normal force exceeds Hertz's by 2.5-4.9 % on a
+/// Hertzian gap by its construction (contact_kik_piotrowski.rs), and on the wide, nearly
+/// conformal overlaps of a deep approach the table's Hertz falls short of the half-space
+/// solution by up to 35 % where Kik-Piotrowski is within 13 % (contact_halfspace.rs).
+/// Measured: Q +1.2..+8.2 % (the most at 200 um and 20 mrad at 5.6 mm, 3.9 % at 5.9 mm), Y
+/// within 4.6 % of Q; mirror-symmetric to the last digit printed.
+#[test]
+fn where_the_handover_blends_the_table_and_the_strips_agree() {
+    let s = setup();
+    let (start, end) = (s.settings.band.handover_start, s.settings.band.handover_end);
+    let (mut worst_q, mut worst_y) = (0.0f64, 0.0f64);
+    for sign in [1.0, -1.0] {
+        for yaw in YAWS {
+            for depth in [1e-4, 1.5e-4, 2e-4] {
+                for k in 0..=6 {
+                    let y = sign * (start + (end - start) * k as f64 / 6.0);
+                    let pose = lowered(y, yaw, depth);
+                    let w = flanging(y);
+                    let (a, b) = (loads(&s.table, &pose), loads(&s.band, &pose));
+                    let (qa, qb) = (a.wheels[w].vertical, b.wheels[w].vertical);
+                    let dq = qb / qa - 1.0;
+                    let dy = (b.wheels[w].lateral - a.wheels[w].lateral) / qa;
+                    if dq.abs() > worst_q.abs() {
+                        worst_q = dq;
+                    }
+                    worst_y = worst_y.max(dy.abs());
+                    assert!(
+                        dq.abs() < 0.10 && dy.abs() < 0.06,
+                        "y {y} yaw {yaw} depth {depth}: table Q {qa} Y {}, strips Q {qb} Y {}",
+                        a.wheels[w].lateral,
+                        b.wheels[w].lateral
+                    );
+                }
+            }
+        }
+    }
+    println!(
+        "hand-over: largest Q difference {:+.2} %, largest Y difference {:.2} % of Q",
+        worst_q * 100.0,
+        worst_y * 100.0
+    );
+}
+
+/// Through the hand-over along the loaded path (150 um below the rigid pose, 5.5 to 6.0 mm in
+/// 1 um steps, yaw 0 and 10 mrad) no step of the model's forces exceeds what the blend of two
+/// continuous evaluations allows: `m = a + w (b - a)` changes by at most `max(|da|, |db|) +
+/// |dw| |b - a|`, with `|dw| <= 1.5 dy / (end - start)` (the C1 weight's steepest slope). A
+/// weight that jumped, or details and forces from different evaluations, would exceed it.
+#[test]
+fn through_the_handover_the_forces_are_continuous() {
+    let s = setup();
+    let (start, end) = (s.settings.band.handover_start, s.settings.band.handover_end);
+    let dw = 1.5 * 1e-6 / (end - start);
+    let components = |l: &WheelsetLoads| {
+        [
+            l.force[1],
+            l.force[2],
+            l.moment[0],
+            l.wheels[0].lateral,
+            l.wheels[0].vertical,
+        ]
+    };
+    let mut worst = 0.0f64;
+    for yaw in [0.0, 0.01] {
+        let at = |k: usize| {
+            let pose = lowered(0.0055 + 1e-6 * k as f64, yaw, 1.5e-4);
+            (
+                components(&loads(&s.model, &pose)),
+                components(&loads(&s.table, &pose)),
+                components(&loads(&s.band, &pose)),
+            )
+        };
+        let mut last = at(0);
+        for k in 1..=500 {
+            let now = at(k);
+            for i in 0..5 {
+                let step = (now.0[i] - last.0[i]).abs();
+                let allowed = (now.1[i] - last.1[i])
+                    .abs()
+                    .max((now.2[i] - last.2[i]).abs())
+                    + dw * (now.2[i] - now.1[i])
+                        .abs()
+                        .max((last.2[i] - last.1[i]).abs());
+                worst = worst.max(step / allowed.max(1e-9));
+                assert!(
+                    step <= allowed * (1.0 + 1e-9) + 1e-6,
+                    "yaw {yaw} y {} um, component {i}: step {step} N, allowed {allowed} N",
+                    5500 + k
+                );
+            }
+            last = now;
+        }
+    }
+    println!("largest step through the hand-over: {worst:.3} of the allowed");
+}
+
+/// Pushed into the flange at a fixed height and roll (the table's pose at 6.19 mm lowered
+/// 150 um, to 6.40 mm in 1 um steps, yaw 0 and 8.5 mrad), the flanging wheel's Y from the model
+/// (normal and creep forces, as the step loop gets them) never falls, and never rises in a step
+/// by more than the contact allows: Y changes at most as `(1 + mu)` times the normal force,
+/// whose slope along y is at most `1.5 N / delta0` (Hertz; a conformal band's is less), doubled
+/// for margin. The table's points over the same push rise 39-120 times faster, then fall by MN
+/// (contact_loaded_pose.rs, contact_band_forces.rs).
+#[test]
+fn pushed_into_the_flange_the_model_has_neither_wall_nor_fall() {
+    let s = setup();
+    let mu = s.settings.material.friction;
+    for yaw in [0.0, 0.0085] {
+        let start = lowered(0.00619, yaw, 1.5e-4);
+        let at = |k: usize| {
+            let pose = WheelsetPose {
+                y: 0.00619 + 1e-6 * k as f64,
+                ..start
+            };
+            let f = s.model.evaluate(&pose, &rolling(), 0.0, f64::NAN).unwrap();
+            let w = &f.wheels[0];
+            let points = &w.points[..w.count];
+            let n: f64 = points.iter().map(|p| p.normal_force).sum();
+            let deepest = points.iter().map(|p| p.approach).fold(0.0, f64::max);
+            (w.lateral, n, deepest)
+        };
+        let mut last = at(0);
+        let first = last;
+        let (mut worst_rise, mut worst_fall) = (0.0f64, 0.0f64);
+        for k in 1..=210 {
+            let now = at(k);
+            let step = now.0 - last.0;
+            let bound = (1.0 + mu) * 3.0 * last.1 / last.2 * 1e-6;
+            worst_fall = worst_fall.max(-step / last.0.abs().max(1.0));
+            worst_rise = worst_rise.max(step / bound);
+            last = now;
+        }
+        println!(
+            "yaw {:.1} mrad: Y {:.1} -> {:.1} kN; largest fall {:.2e} of Y, largest rise {:.3} of the bound",
+            yaw * 1e3,
+            first.0 / 1e3,
+            last.0 / 1e3,
+            worst_fall,
+            worst_rise
+        );
+        assert!(worst_fall < 1e-9, "yaw {yaw}: a fall of {worst_fall} of Y");
+        assert!(
+            worst_rise < 1.0,
+            "yaw {yaw}: a rise of {worst_rise} times the bound"
+        );
+    }
+}
