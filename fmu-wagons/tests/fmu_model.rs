@@ -275,13 +275,15 @@ fn a_state_saved_after_new_inputs_continues_bit_for_bit() {
 }
 
 /// A lateral pull the flanges cannot hold ends the simulation as FMI 2.0 provides (a result,
-/// not a fault): the front neighbour's pivot 0.4 m to the left of the centreline, 600 kN of
-/// tension along the coupler line (coupler_line) put about 600 kN x 0.4 / 1.3 = 180 kN
-/// sideways at wagon 120's front pivot, applied as a step: more than the front bogie's flanges
-/// can hold (Nadal 1.34 x 159 kN per climbing wheel). `do_step` returns `ModelError::ended`
-/// (fmi2Discard through the layer) at a time inside the step, naming the wagon and axle; a
-/// fault (fmi2Error) would have no end time. (Observed: wagon 120 axle 2, right wheel, at
-/// 0.244 s.)
+/// not a fault): the front neighbour's pivot 0.8 m to the left of the centreline, 1.2 MN of
+/// tension along the coupler line (coupler_line) put about 1.2 MN x 0.8 / 1.5 = 640 kN
+/// sideways at wagon 120's front pivot, applied as a step: about 320 kN per wheelset of the
+/// front bogie, more than a climbing wheel holds (Nadal's 1.34 x 159 kN = 213 kN). `do_step`
+/// returns `ModelError::ended` (fmi2Discard through the layer) at a time inside the step,
+/// naming the wagon and axle; a fault (fmi2Error) would have no end time. (Observed: wagon 120
+/// axle 2, left wheel, at 0.134 s. The pull this test used before, 0.4 m and 600 kN, 180 kN
+/// sideways and below the flanges' limit, derailed the right wheel at 0.244 s, through the
+/// contact table's fall at the flange root; with the flange band's contact it runs 3 s.)
 #[test]
 fn a_derailment_ends_the_simulation() {
     let log = Logger::silent();
@@ -290,9 +292,9 @@ fn a_derailment_ends_the_simulation() {
     m.setup_experiment(0.0, None).unwrap();
     m.enter_initialization(&log).unwrap();
     m.exit_initialization(&log).unwrap();
-    m.set_real(VR_FRONT_NEIGHBOUR_Y, 0.4).unwrap();
-    m.set_real(VR_FRONT_FORCE, 600e3).unwrap();
-    m.set_real(VR_REAR_FORCE, 550e3).unwrap();
+    m.set_real(VR_FRONT_NEIGHBOUR_Y, 0.8).unwrap();
+    m.set_real(VR_FRONT_FORCE, 1.2e6).unwrap();
+    m.set_real(VR_REAR_FORCE, 1.15e6).unwrap();
     let h = 1e-2;
     let mut t = 0.0;
     let end = loop {
