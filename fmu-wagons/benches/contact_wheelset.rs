@@ -3,6 +3,9 @@
 //! the multibody model calls, against the same evaluation put
 //! together from the building blocks as before issue 9 (lookup, approaches, Hertz table per
 //! point, creep kinematics, warm-started spin balance; "baseline"), in one run.
+//! The issue-9 figures are the table's points alone (`[contact.band]` moved away); the flange
+//! band's evaluations (the flanging wheel on its strips with Kik-Piotrowski, and the hand-over
+//! that runs both) are timed on their own poses after them.
 //! Run: `cargo bench -p fmu-wagons --bench contact_wheelset`.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
@@ -34,7 +37,9 @@ fn bench(c: &mut Criterion) {
     // the lookup's cost does not depend on the table's size: a smaller table builds faster
     s.table.y_max = 0.012;
     s.table.yaw_nodes = 5;
-    let model = WheelsetContactModel::new(&s, &common::crate_dir()).unwrap();
+    let model =
+        WheelsetContactModel::new(&common::table_only(s.clone()), &common::crate_dir()).unwrap();
+    let band_model = WheelsetContactModel::new(&s, &common::crate_dir()).unwrap();
     let hertz = HertzTable::new(1e4, 256).unwrap();
     let modulus =
         ContactModulus::identical(s.material.young_modulus, s.material.poisson_ratio).unwrap();
@@ -130,6 +135,50 @@ fn bench(c: &mut Criterion) {
             })
         },
     );
+    let (start, end) = (s.band.handover_start, s.band.handover_end);
+    for (label, lo, hi) in [
+        ("the flanging wheel on its strips, |y| 5.9-7 mm", end, 0.007),
+        (
+            "the hand-over, both evaluations, |y| 5.6-5.9 mm",
+            start,
+            end,
+        ),
+    ] {
+        let cases: Vec<Case> = (0..VARIANTS)
+            .map(|k| band_case(&band_model, k, lo, hi))
+            .collect();
+        let mut k = 0;
+        c.bench_function(&format!("wheelset evaluate_loads, {label}"), |b| {
+            b.iter(|| {
+                let case = &cases[k % VARIANTS];
+                k += 1;
+                let f = band_model
+                    .evaluate_loads(black_box(&case.pose), &case.motion, 0.0, case.guess)
+                    .unwrap();
+                black_box(f.force[1] + f.spin_speed)
+            })
+        });
+    }
+}
+
+/// The `k`-th of [`VARIANTS`] poses with |y| in `[lo, hi]` (both signs), as
+/// `common::varied_wheelset_case` otherwise (yaw +-10 mrad, 120-200 um below the rigid pose,
+/// moving), warm-started 1e-6 off its spin.
+fn band_case(model: &WheelsetContactModel, k: usize, lo: f64, hi: f64) -> Case {
+    let (mut pose, motion) = common::varied_wheelset_case(model.table(), k, VARIANTS);
+    let u = (k * 37 % VARIANTS) as f64 / VARIANTS as f64;
+    let v = (k * 101 % VARIANTS) as f64 / VARIANTS as f64;
+    let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+    pose.y = sign * (lo + (hi - lo) * u);
+    let rigid = model.table().lookup(pose.y, pose.yaw).unwrap();
+    pose.z = rigid.z - 120e-6 - 80e-6 * v;
+    pose.roll = rigid.roll + 1e-5 * (u - 0.5);
+    let f = model.evaluate(&pose, &motion, 0.0, f64::NAN).unwrap();
+    Case {
+        pose,
+        motion,
+        guess: f.spin_speed * (1.0 + 1e-6),
+    }
 }
 
 /// The evaluation as the pieces allowed before issue 9: every step recomputes the Hertz shape

@@ -250,3 +250,61 @@ fn pushed_into_the_flange_the_model_has_neither_wall_nor_fall() {
         );
     }
 }
+
+/// The strip width of the data (`[contact.band.strips] width`, 0.25 mm) against strips 0.05 mm
+/// wide, on the flanging wheel in the band (|y| 6.0-6.6 mm, yaw 0 and +-10 mrad, 100 and 200
+/// um below the rigid pose): Y and Q within 2 % of the wheel's resultant |(Y, Q)|, below the
+/// model's own error there (Kik-Piotrowski +4..+14 % against the half-space solution in the
+/// band, contact_halfspace.rs). The width sets the cost (each strip in overlap is evaluated);
+/// the figures say what another would cost in accuracy. Measured: 0.1 mm 0.20 %, 0.25 mm
+/// 0.88 %, 0.5 mm 4.1 %, 1 mm 14 % (the narrow flange patches of a light flange contact, a
+/// few strips wide at 0.5 mm, converge slowest; there Y alone is off by up to 3 % of
+/// itself at 0.25 mm).
+#[test]
+fn the_strip_width_of_the_data_is_converged() {
+    let s = setup();
+    let dir = common::crate_dir();
+    let with_width = |width: f64| {
+        let mut t = s.settings.clone();
+        t.band.strips.width = width;
+        WheelsetContactModel::new(&t, &dir).unwrap()
+    };
+    let fine = with_width(5e-5);
+    let widths = [1e-4, 2.5e-4, 5e-4, 1e-3];
+    let coarse: Vec<WheelsetContactModel> = widths.iter().map(|&w| with_width(w)).collect();
+    let mut worst = [0.0f64; 4];
+    let mut worst_data = 0.0f64;
+    for yaw in [-0.01, 0.0, 0.01] {
+        for depth in [1e-4, 2e-4] {
+            for k in 0..=12 {
+                let y = 0.006 + 5e-5 * k as f64;
+                let pose = lowered(y, yaw, depth);
+                let reference = loads(&fine, &pose).wheels[0];
+                let error = |m: &WheelsetContactModel| {
+                    let w = loads(m, &pose).wheels[0];
+                    let e = ((w.lateral - reference.lateral).abs())
+                        .max((w.vertical - reference.vertical).abs())
+                        / reference.lateral.hypot(reference.vertical);
+                    e
+                };
+                for (e, m) in worst.iter_mut().zip(&coarse) {
+                    *e = e.max(error(m));
+                }
+                worst_data = worst_data.max(error(&s.model));
+            }
+        }
+    }
+    for (w, e) in widths.iter().zip(worst) {
+        println!(
+            "strips {:.2} mm: Y and Q within {:.3} % of |(Y, Q)| of the 0.05 mm strips",
+            w * 1e3,
+            e * 100.0
+        );
+    }
+    println!(
+        "the data's {:.2} mm: within {:.3} %",
+        s.settings.band.strips.width * 1e3,
+        worst_data * 100.0
+    );
+    assert!(worst_data < 0.02, "{worst_data}");
+}
