@@ -168,7 +168,7 @@ fn band_case(model: &WheelsetContactModel, k: usize, lo: f64, hi: f64) -> Case {
     let (mut pose, motion) = common::varied_wheelset_case(model.table(), k, VARIANTS);
     let u = (k * 37 % VARIANTS) as f64 / VARIANTS as f64;
     let v = (k * 101 % VARIANTS) as f64 / VARIANTS as f64;
-    let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+    let sign = if k.is_multiple_of(2) { 1.0 } else { -1.0 };
     pose.y = sign * (lo + (hi - lo) * u);
     let rigid = model.table().lookup(pose.y, pose.yaw).unwrap();
     pose.z = rigid.z - 120e-6 - 80e-6 * v;
