@@ -282,10 +282,9 @@ fn the_strip_width_of_the_data_is_converged() {
                 let reference = loads(&fine, &pose).wheels[0];
                 let error = |m: &WheelsetContactModel| {
                     let w = loads(m, &pose).wheels[0];
-                    let e = ((w.lateral - reference.lateral).abs())
+                    ((w.lateral - reference.lateral).abs())
                         .max((w.vertical - reference.vertical).abs())
-                        / reference.lateral.hypot(reference.vertical);
-                    e
+                        / reference.lateral.hypot(reference.vertical)
                 };
                 for (e, m) in worst.iter_mut().zip(&coarse) {
                     *e = e.max(error(m));
