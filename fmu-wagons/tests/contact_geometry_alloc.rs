@@ -1,5 +1,7 @@
-//! `ContactTable::lookup` allocates nothing (the step loop never allocates): counted with a
-//! global allocator wrapper in this test binary.
+//! `ContactTable::lookup`, `WheelStrips::overlap_regions` and the step loop's
+//! `WheelsetContactModel::evaluate_loads` (table points, the flange band's strips with
+//! Kik-Piotrowski, the hand-over) allocate nothing (the step loop never allocates): counted with
+//! a global allocator wrapper in this test binary (one test, so nothing runs beside it).
 
 mod common;
 
@@ -78,6 +80,35 @@ fn lookup_does_not_allocate() {
         after - before,
         0,
         "overlap_regions allocated {} times",
+        after - before
+    );
+
+    // the wheelset evaluation the step loop calls, across the table's points, the hand-over and
+    // the band's strips (y to +-7 mm)
+    let (mut settings, _, _) = common::wagon_loaded_pose_settings();
+    settings.table.dy = 2e-4;
+    let model =
+        fmu_wagons::contact::wheelset::WheelsetContactModel::new(&settings, &common::crate_dir())
+            .unwrap();
+    let before = common::allocations();
+    let mut sum = 0.0;
+    for k in 0..300 {
+        let (mut pose, motion) = common::varied_wheelset_case(model.table(), k, 300);
+        pose.y *= 7.0 / 8.0;
+        let rigid = model.table().lookup_lean(pose.y, pose.yaw).unwrap();
+        pose.z = rigid.z - 1.5e-4;
+        pose.roll = rigid.roll;
+        match model.evaluate_loads(&pose, &motion, 0.0, f64::NAN) {
+            Ok(f) => sum += f.force[2],
+            Err(_) => sum += 1.0,
+        }
+    }
+    let after = common::allocations();
+    assert!(sum > 0.0 && sum.is_finite());
+    assert_eq!(
+        after - before,
+        0,
+        "evaluate_loads allocated {} times",
         after - before
     );
 }
