@@ -154,6 +154,106 @@ fn each_strip_is_the_exact_gap_at_the_pose() {
     assert!(worst < 2e-7, "largest strip gap error {worst:e} m");
 }
 
+/// The strips' evaluation (`overlap_regions`, `strip_at_pose`: the lead's steps from the
+/// sine and cosine of the circle angle, no atan2 or sin_cos per step, the rail table's cubic in
+/// powers) is the reference evaluation (the search's `gap_at_iter_on` over the rail table's
+/// Hermite cubic) to rounding, at the band's and the tread's poses: the same regions, strip by
+/// strip; and every strip of a window of 40 around them (where the regions' strips, evaluated
+/// four at a time, equal the strip evaluated alone to the bit). Measured: gap and overlap within
+/// 5.0e-16 m, point 4.1e-15 m (rounding of 0.5 m quantities, a few ulp), contact angle
+/// 1.5e-13 rad and lead angle 8.2e-15 rad (the reference's slope: the Hermite basis sums the
+/// node heights, up to 0.02 m, times weights up to 6 and divides by the 10 um step, so it rounds
+/// to about 0.02 x 1.1e-16 x 12 / 1e-5 = 2.6e-12, which the lead's step takes times sin(yaw);
+/// the powers' coefficients hold the height differences). Bounds: 1e-14 m for the gap, overlap, point and lead angle's arc (0.5 m x
+/// the angle), 1e-12 rad for the contact angle; rounding far below any physical figure.
+#[test]
+fn the_strips_are_the_reference_evaluation_to_rounding() {
+    let s = setup();
+    let (mut worst_gap, mut worst_angle, mut worst_lead, mut worst_rho) =
+        (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    let mut checked = 0;
+    let mut reference = vec![StripAtPose::default(); BUFFER];
+    let mut compare = |a: &StripAtPose, b: &StripAtPose| {
+        assert_eq!(
+            (
+                a.index,
+                a.arc,
+                a.s_wheel,
+                a.width,
+                a.rolling_radius,
+                a.rolling_curvature
+            ),
+            (
+                b.index,
+                b.arc,
+                b.s_wheel,
+                b.width,
+                b.rolling_radius,
+                b.rolling_curvature
+            )
+        );
+        worst_gap = worst_gap.max((a.gap - b.gap).abs().max((a.overlap - b.overlap).abs()));
+        worst_angle = worst_angle.max((a.contact_angle - b.contact_angle).abs());
+        worst_lead = worst_lead.max((a.lead_angle - b.lead_angle).abs());
+        for i in 0..3 {
+            worst_rho = worst_rho.max((a.rho[i] - b.rho[i]).abs());
+        }
+        checked += 1;
+    };
+    for (side, pose) in band_poses().into_iter().chain(tread_poses()) {
+        let found = regions(side, pose);
+        let seed = seeds(side, pose.y, pose.yaw);
+        let n = s
+            .strips
+            .overlap_regions_reference(
+                &s.geometry,
+                side,
+                pose.y,
+                pose.yaw,
+                pose.z,
+                pose.roll,
+                &seed,
+                &mut reference,
+            )
+            .unwrap();
+        assert_eq!(found.len(), n, "{side:?} {pose:?}: number of strips");
+        for (a, b) in found.iter().zip(&reference[..n]) {
+            compare(a, b);
+        }
+        let (Some(first), Some(last)) = (found.first(), found.last()) else {
+            continue;
+        };
+        let window = first.index.saturating_sub(20)..(last.index + 20).min(s.strips.count());
+        for k in window {
+            let (y, yaw, z, roll) = (pose.y, pose.yaw, pose.z, pose.roll);
+            match (
+                s.strips
+                    .strip_at_pose(&s.geometry, side, y, yaw, z, roll, k),
+                s.strips
+                    .strip_at_pose_reference(&s.geometry, side, y, yaw, z, roll, k),
+            ) {
+                (Some(a), Some(b)) => {
+                    compare(&a, &b);
+                    // the regions' strips, evaluated four at a time, are the strip alone
+                    if let Some(f) = found.iter().find(|f| f.index == k) {
+                        assert_eq!(*f, a, "{side:?} {pose:?} strip {k}");
+                    }
+                }
+                (None, None) => {}
+                (a, b) => panic!("{side:?} {pose:?} strip {k}: {a:?} against {b:?}"),
+            }
+        }
+    }
+    println!(
+        "{checked} strips: gap / overlap within {worst_gap:e} m, contact angle {worst_angle:e} rad, lead angle {worst_lead:e} rad, point {worst_rho:e} m"
+    );
+    assert!(checked > 100_000);
+    assert!(worst_gap < 1e-14, "{worst_gap:e} m");
+    assert!(worst_rho < 1e-14, "{worst_rho:e} m");
+    assert!(worst_lead * 0.5 < 1e-14, "{worst_lead:e} rad");
+    assert!(worst_angle < 1e-12, "{worst_angle:e} rad");
+}
+
 /// No overlap is missed: a scan of every strip of the profile at the pose finds no strip in
 /// overlap that the regions lack, and the regions are what they say: inside, every strip
 /// overlaps; their edge strips do not (unless at the rail's end).

@@ -50,6 +50,10 @@ pub(super) struct RailTable {
     /// per node: v (m, z down), dv/ds
     v: Vec<f64>,
     dv: Vec<f64>,
+    /// per interval: the same cubic in powers of the local coordinate `t` in [0, 1],
+    /// `v = c0 + t (c1 + t (c2 + t c3))` (fewer operations than the Hermite basis for the
+    /// strips' lookups, equal to it to rounding)
+    cubic: Vec<[f64; 4]>,
     range: (f64, f64),
 }
 
@@ -65,14 +69,43 @@ impl RailTable {
             v.push(shape.v);
             dv.push(shape.dv);
         }
+        let cubic = (0..n)
+            .map(|i| {
+                let (v0, v1) = (v[i], v[i + 1]);
+                let (m0, m1) = (dv[i] * step, dv[i + 1] * step);
+                [
+                    v0,
+                    m0,
+                    3.0 * (v1 - v0) - 2.0 * m0 - m1,
+                    2.0 * (v0 - v1) + m0 + m1,
+                ]
+            })
+            .collect();
         Self {
             s0: lo,
             step,
             inv_step: 1.0 / step,
             v,
             dv,
+            cubic,
             range: (lo, lo + n as f64 * step),
         }
+    }
+
+    /// Height v (m, z down) and slope dv/ds at `s`, as [`RailShape::at`] gives them (to
+    /// rounding) without the curvature; `None` beside the rail.
+    #[inline]
+    fn height_slope(&self, s: f64) -> Option<(f64, f64)> {
+        if !(s >= self.range.0 && s <= self.range.1) {
+            return None;
+        }
+        let u = (s - self.s0) * self.inv_step;
+        let i = (u as usize).min(self.cubic.len() - 1);
+        let t = u - i as f64;
+        let [c0, c1, c2, c3] = self.cubic[i];
+        let v = c0 + t * (c1 + t * (c2 + t * c3));
+        let d = c1 + t * (2.0 * c2 + t * (3.0 * c3));
+        Some((v, d * self.inv_step))
     }
 }
 
@@ -173,6 +206,68 @@ pub enum StripError {
 
 /// Most overlap regions per wheel: as many as `kik_piotrowski` takes patches.
 pub const MAX_REGIONS: usize = crate::contact::kik_piotrowski::MAX_PATCHES;
+
+/// The angle (rad, >= 0) between two directions from the sine and the cosine of the angle
+/// between them (a sine to rounding: the difference of the directions' products): below 0.1 its
+/// arcsine's series to the 9th power (truncation 2e-12 relative), else `atan2`.
+#[inline]
+fn angle_between(sin: f64, cos: f64) -> f64 {
+    let x = sin.abs();
+    if x <= 0.1 && cos > 0.0 {
+        let x2 = x * x;
+        x * (1.0 + x2 * (1.0 / 6.0 + x2 * (3.0 / 40.0 + x2 * (5.0 / 112.0 + x2 * (35.0 / 1152.0)))))
+    } else {
+        x.atan2(cos)
+    }
+}
+
+/// The circle angle `atan2(a, b)` (rad) of the lead's last step: where `|a| <= 0.1 b` (the
+/// lead of a few 10 mrad, nearly always) from the series of `atan(a / b)` to the 17th power
+/// (truncation below 1e-19 relative), else `atan2`.
+#[inline]
+fn circle_angle(a: f64, b: f64) -> f64 {
+    if b > 0.0 && a.abs() <= 0.1 * b {
+        let x = a / b;
+        let x2 = x * x;
+        // Horner in x^2 of 1 - x^2 / 3 + x^4 / 5 - ... - x^16 / 17 (alternating from the
+        // highest power)
+        const C: [f64; 9] = [
+            1.0,
+            -1.0 / 3.0,
+            1.0 / 5.0,
+            -1.0 / 7.0,
+            1.0 / 9.0,
+            -1.0 / 11.0,
+            1.0 / 13.0,
+            -1.0 / 15.0,
+            1.0 / 17.0,
+        ];
+        let mut acc = C[8];
+        for c in C[..8].iter().rev() {
+            acc = c + x2 * acc;
+        }
+        x * acc
+    } else {
+        a.atan2(b)
+    }
+}
+
+/// Strips evaluated together by [`WheelStrips::at_lanes`].
+const LANES: usize = 4;
+
+/// Writes `p` to `out[*n]` and counts it; [`StripError::Buffer`] when `out` is full.
+#[inline]
+fn push(out: &mut [StripAtPose], n: &mut usize, p: StripAtPose) -> Result<(), StripError> {
+    if *n == out.len() {
+        return Err(StripError::Buffer {
+            len: out.len(),
+            needed: *n + 1,
+        });
+    }
+    out[*n] = p;
+    *n += 1;
+    Ok(())
+}
 
 /// How far from a seed's strip (strips) a strip over the rail is looked for.
 const SEED_REACH: usize = 200;
@@ -299,7 +394,217 @@ impl WheelStrips {
 
     /// The strip `k` of the `side` wheel at `pose` with the axle centre at height `z` (m);
     /// `None` beside the rail.
+    ///
+    /// The search's gap evaluation ([`WheelsetGeometry::gap_at_iter_on`]) specialised for the
+    /// strips, equal to it to rounding ([`Self::at_reference`]; the tests compare them): a step
+    /// of the lead's fixed point sets the circle angle's `tan t = a / b`, and the circle's point
+    /// needs only `sin t = a / h`, `cos t = b / h` (`h = sqrt(a^2 + b^2)`), so the steps take no
+    /// `atan2` and no `sin_cos`, the angle once at the end ([`circle_angle`]); the step test compares the
+    /// angle between consecutive steps from its sine and cosine; `cos(atan m) = 1 / sqrt(1 +
+    /// m^2)`; the rail's height and slope from the table's cubic in powers of its local
+    /// coordinate. The fallbacks (the circle's lowest point beside the rail, a step that does
+    /// not contract, a step off the rail) search the circle as the search does.
+    #[inline]
     fn at(
+        &self,
+        geometry: &WheelsetGeometry,
+        side: Side,
+        pose: &Pose,
+        z: f64,
+        k: usize,
+    ) -> Option<StripAtPose> {
+        let (s, wheel) = (self.s_wheel[k], self.shape[k]);
+        let sigma = side.sigma();
+        let circle = geometry.wheel_circle(side, pose, s, &wheel);
+        let (c, r, u, w) = (circle.centre, circle.radius, &pose.u, &pose.w);
+        let origin = geometry.rail_origin;
+        // the circle's lowest point, t = 0
+        let mut p = [c[0] - r * w[0], c[1] - r * w[1], c[2] - r * w[2]];
+        let mut s_rail = sigma * p[1] - origin;
+        let circle_minimum = || {
+            geometry
+                .circle_minimum(&self.rail, side, &circle, s, wheel)
+                .map(|g| self.strip(pose, z, k, g.gap, g.rail.dv, g.p, g.angle))
+        };
+        let Some((mut v, mut dv)) = self.rail.height_slope(s_rail) else {
+            // as the search: a yawed flange may reach the rail ahead of the axle
+            let (lo, hi) = self.rail.range;
+            let miss = (lo - s_rail).max(s_rail - hi);
+            let reach = r * (super::CIRCLE_T_MAX.sin() * u[1].abs() + w[1].abs());
+            return if u[1] != 0.0 && miss < reach {
+                circle_minimum()
+            } else {
+                None
+            };
+        };
+        // tan t = a / b (t = 0 unyawed)
+        let (mut a, mut b) = (0.0, 1.0);
+        if u[1] != 0.0 {
+            let (mut st, mut ct) = (0.0, 1.0);
+            let mut last_step = f64::INFINITY;
+            for _ in 0..self.settings.lead_iterations {
+                let hp = -dv;
+                let (a_new, b_new) = (sigma * hp * u[1], w[2] - sigma * hp * w[1]);
+                let h = (a_new * a_new + b_new * b_new).sqrt();
+                let (st_new, ct_new) = (a_new / h, b_new / h);
+                // the angle from t to t_new, from its sine and cosine
+                let step = angle_between(st_new * ct - ct_new * st, ct_new * ct + st_new * st);
+                let done = step < 1e-13;
+                if step > 1e-9 && step > 0.3 * last_step {
+                    return circle_minimum();
+                }
+                last_step = step;
+                (a, b, st, ct) = (a_new, b_new, st_new, ct_new);
+                p = [
+                    c[0] + r * (st * u[0] - ct * w[0]),
+                    c[1] + r * (st * u[1] - ct * w[1]),
+                    c[2] + r * (st * u[2] - ct * w[2]),
+                ];
+                s_rail = sigma * p[1] - origin;
+                let Some(rail) = self.rail.height_slope(s_rail) else {
+                    return circle_minimum();
+                };
+                (v, dv) = rail;
+                if done {
+                    break;
+                }
+            }
+        }
+        Some(self.strip(pose, z, k, p[2] + v, dv, p, circle_angle(a, b)))
+    }
+
+    /// [`Self::at`] of the strips `ks` at once, the same arithmetic lane by lane (so the same
+    /// results to the bit): each strip's steps are a serial chain (square root, division, table
+    /// lookup), which the processor overlaps when the lanes' steps are interleaved. A lane whose
+    /// steps take a fallback is evaluated by [`Self::at`] alone.
+    #[inline]
+    fn at_lanes(
+        &self,
+        geometry: &WheelsetGeometry,
+        side: Side,
+        pose: &Pose,
+        z: f64,
+        ks: [usize; LANES],
+    ) -> [Option<StripAtPose>; LANES] {
+        let sigma = side.sigma();
+        let (u, w) = (&pose.u, &pose.w);
+        let origin = geometry.rail_origin;
+        let mut c = [[0.0; 3]; LANES];
+        let mut r = [0.0; LANES];
+        let mut p = [[0.0; 3]; LANES];
+        let mut v = [0.0; LANES];
+        let mut dv = [0.0; LANES];
+        // per lane: still stepping; evaluated alone (a fallback)
+        let mut stepping = [true; LANES];
+        let mut alone = [false; LANES];
+        for l in 0..LANES {
+            let k = ks[l];
+            let circle = geometry.wheel_circle(side, pose, self.s_wheel[k], &self.shape[k]);
+            (c[l], r[l]) = (circle.centre, circle.radius);
+            p[l] = [
+                c[l][0] - r[l] * w[0],
+                c[l][1] - r[l] * w[1],
+                c[l][2] - r[l] * w[2],
+            ];
+            match self.rail.height_slope(sigma * p[l][1] - origin) {
+                Some(rail) => (v[l], dv[l]) = rail,
+                None => (alone[l], stepping[l]) = (true, false),
+            }
+        }
+        let mut a = [0.0; LANES];
+        let mut b = [1.0; LANES];
+        if u[1] != 0.0 {
+            let mut st = [0.0; LANES];
+            let mut ct = [1.0; LANES];
+            let mut last_step = [f64::INFINITY; LANES];
+            for _ in 0..self.settings.lead_iterations {
+                for l in 0..LANES {
+                    if !stepping[l] {
+                        continue;
+                    }
+                    let hp = -dv[l];
+                    let (a_new, b_new) = (sigma * hp * u[1], w[2] - sigma * hp * w[1]);
+                    let h = (a_new * a_new + b_new * b_new).sqrt();
+                    let (st_new, ct_new) = (a_new / h, b_new / h);
+                    let step = angle_between(
+                        st_new * ct[l] - ct_new * st[l],
+                        ct_new * ct[l] + st_new * st[l],
+                    );
+                    let done = step < 1e-13;
+                    if step > 1e-9 && step > 0.3 * last_step[l] {
+                        (alone[l], stepping[l]) = (true, false);
+                        continue;
+                    }
+                    last_step[l] = step;
+                    (a[l], b[l], st[l], ct[l]) = (a_new, b_new, st_new, ct_new);
+                    p[l] = [
+                        c[l][0] + r[l] * (st[l] * u[0] - ct[l] * w[0]),
+                        c[l][1] + r[l] * (st[l] * u[1] - ct[l] * w[1]),
+                        c[l][2] + r[l] * (st[l] * u[2] - ct[l] * w[2]),
+                    ];
+                    match self.rail.height_slope(sigma * p[l][1] - origin) {
+                        Some(rail) => (v[l], dv[l]) = rail,
+                        None => (alone[l], stepping[l]) = (true, false),
+                    }
+                    if done {
+                        stepping[l] = false;
+                    }
+                }
+            }
+        }
+        std::array::from_fn(|l| {
+            if alone[l] {
+                self.at(geometry, side, pose, z, ks[l])
+            } else {
+                Some(self.strip(
+                    pose,
+                    z,
+                    ks[l],
+                    p[l][2] + v[l],
+                    dv[l],
+                    p[l],
+                    circle_angle(a[l], b[l]),
+                ))
+            }
+        })
+    }
+
+    /// Strip `k` with the vertical gap `gap` (m, axle centre at height 0) over the rail of slope
+    /// `dv` at the point `p` (track frame, axle centre at height 0) of circle angle `angle`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn strip(
+        &self,
+        pose: &Pose,
+        z: f64,
+        k: usize,
+        gap: f64,
+        dv: f64,
+        p: [f64; 3],
+        angle: f64,
+    ) -> StripAtPose {
+        let gap = gap + z;
+        StripAtPose {
+            index: k,
+            arc: self.arc[k],
+            s_wheel: self.s_wheel[k],
+            width: self.settings.width,
+            gap,
+            // cos(atan(-dv))
+            overlap: -gap / (1.0 + dv * dv).sqrt(),
+            contact_angle: (-dv).atan(),
+            rolling_radius: self.radius[k],
+            rolling_curvature: self.rolling_curvature[k],
+            rho: [p[0], p[1] - pose.y, p[2]],
+            lead_angle: angle,
+        }
+    }
+
+    /// [`Self::at`] as it was first written, the reference of its tests: the search's gap
+    /// evaluation ([`WheelsetGeometry::gap_at_iter_on`], the circle angle from `atan2` and the
+    /// point from its `sin_cos` at each step) over the rail table's Hermite cubic, and
+    /// `cos(delta)` of the contact angle.
+    fn at_reference(
         &self,
         geometry: &WheelsetGeometry,
         side: Side,
@@ -330,6 +635,39 @@ impl WheelStrips {
             rho: [g.p[0], g.p[1] - pose.y, g.p[2]],
             lead_angle: g.angle,
         })
+    }
+
+    /// Strip `k` of the `side` wheel at lateral shift `y` (m), yaw `yaw` (rad), axle-centre
+    /// height `z` (m) and roll `roll` (rad), as [`Self::overlap_regions`] evaluates it; `None`
+    /// beside the rail. Panics if `k` is not below [`Self::count`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn strip_at_pose(
+        &self,
+        geometry: &WheelsetGeometry,
+        side: Side,
+        y: f64,
+        yaw: f64,
+        z: f64,
+        roll: f64,
+        k: usize,
+    ) -> Option<StripAtPose> {
+        self.at(geometry, side, &Pose::new(y, yaw, roll), z, k)
+    }
+
+    /// [`Self::strip_at_pose`] by the reference evaluation (the tests' comparison).
+    #[doc(hidden)]
+    #[allow(clippy::too_many_arguments)]
+    pub fn strip_at_pose_reference(
+        &self,
+        geometry: &WheelsetGeometry,
+        side: Side,
+        y: f64,
+        yaw: f64,
+        z: f64,
+        roll: f64,
+        k: usize,
+    ) -> Option<StripAtPose> {
+        self.at_reference(geometry, side, &Pose::new(y, yaw, roll), z, k)
     }
 
     /// The strips of the overlap regions of the `side` wheel at lateral shift `y` (m), yaw `yaw`
@@ -363,6 +701,50 @@ impl WheelStrips {
             }
         }
         let pose = Pose::new(y, yaw, roll);
+        self.regions_by(
+            |k| self.at(geometry, side, &pose, z, k),
+            |ks| self.at_lanes(geometry, side, &pose, z, ks),
+            seeds,
+            out,
+        )
+    }
+
+    /// [`Self::overlap_regions`] by the reference evaluation ([`Self::strip_at_pose_reference`],
+    /// the tests' comparison).
+    #[doc(hidden)]
+    #[allow(clippy::too_many_arguments)]
+    pub fn overlap_regions_reference(
+        &self,
+        geometry: &WheelsetGeometry,
+        side: Side,
+        y: f64,
+        yaw: f64,
+        z: f64,
+        roll: f64,
+        seeds: &[f64],
+        out: &mut [StripAtPose],
+    ) -> Result<usize, StripError> {
+        for (name, value) in [("y", y), ("yaw", yaw), ("z", z), ("roll", roll)] {
+            if !value.is_finite() {
+                return Err(StripError::NotFinite { name, value });
+            }
+        }
+        let pose = Pose::new(y, yaw, roll);
+        let at = |k| self.at_reference(geometry, side, &pose, z, k);
+        self.regions_by(at, |ks: [usize; LANES]| ks.map(at), seeds, out)
+    }
+
+    /// [`Self::overlap_regions`] with the strips evaluated by `at` (strip index to strip at the
+    /// pose, `None` beside the rail), or [`LANES`] at once by `at_lanes` (where a region grows:
+    /// those beyond its edge are discarded).
+    #[inline]
+    fn regions_by(
+        &self,
+        at: impl Fn(usize) -> Option<StripAtPose>,
+        at_lanes: impl Fn([usize; LANES]) -> [Option<StripAtPose>; LANES],
+        seeds: &[f64],
+        out: &mut [StripAtPose],
+    ) -> Result<usize, StripError> {
         let last = self.count() - 1;
         let mut n = 0;
         // regions found so far, as index ranges [first, last] (at most one per seed)
@@ -386,7 +768,7 @@ impl WheelStrips {
             for d in 0..=SEED_REACH {
                 for j in [k.wrapping_sub(d), k + d] {
                     if here.is_none() && j <= last {
-                        here = self.at(geometry, side, &pose, z, j);
+                        here = at(j);
                     }
                 }
                 if here.is_some() {
@@ -404,7 +786,7 @@ impl WheelStrips {
                     if j > last {
                         continue;
                     }
-                    if let Some(p) = self.at(geometry, side, &pose, z, j) {
+                    if let Some(p) = at(j) {
                         if p.gap < here.gap && best.is_none_or(|b: StripAtPose| p.gap < b.gap) {
                             best = Some(p);
                         }
@@ -421,41 +803,40 @@ impl WheelStrips {
             if here.gap >= 0.0 || found[..nfound].iter().any(|&(a, b)| a <= k && k <= b) {
                 continue;
             }
-            // grow the region both ways to its edges, writing each strip once
-            let mut push = |p: StripAtPose, n: &mut usize| {
-                if *n == out.len() {
-                    return Err(StripError::Buffer {
-                        len: out.len(),
-                        needed: *n + 1,
-                    });
-                }
-                out[*n] = p;
-                *n += 1;
-                Ok(())
-            };
-            push(here, &mut n)?;
+            // grow the region both ways to its edges, writing each strip once, in profile
+            // order (the lower side reversed)
+            let first = n;
+            push(out, &mut n, here)?;
             let mut lo = k;
-            while lo > 0 {
-                let Some(p) = self.at(geometry, side, &pose, z, lo - 1) else {
-                    break;
-                };
-                lo -= 1;
-                let inside = p.gap < 0.0;
-                push(p, &mut n)?;
-                if !inside {
-                    break;
+            'lower: while lo > 0 {
+                // lo - 1, lo - 2, ... (repeated at the profile's end, not used)
+                let batch = at_lanes(std::array::from_fn(|i| lo.saturating_sub(i + 1)));
+                for p in batch.into_iter().take(lo.min(LANES)) {
+                    let Some(p) = p else {
+                        break 'lower;
+                    };
+                    lo -= 1;
+                    let inside = p.gap < 0.0;
+                    push(out, &mut n, p)?;
+                    if !inside {
+                        break 'lower;
+                    }
                 }
             }
+            out[first..n].reverse();
             let mut hi = k;
-            while hi < last {
-                let Some(p) = self.at(geometry, side, &pose, z, hi + 1) else {
-                    break;
-                };
-                hi += 1;
-                let inside = p.gap < 0.0;
-                push(p, &mut n)?;
-                if !inside {
-                    break;
+            'upper: while hi < last {
+                let batch = at_lanes(std::array::from_fn(|i| (hi + i + 1).min(last)));
+                for p in batch.into_iter().take((last - hi).min(LANES)) {
+                    let Some(p) = p else {
+                        break 'upper;
+                    };
+                    hi += 1;
+                    let inside = p.gap < 0.0;
+                    push(out, &mut n, p)?;
+                    if !inside {
+                        break 'upper;
+                    }
                 }
             }
             if nfound == found.len() {
@@ -464,9 +845,12 @@ impl WheelStrips {
             found[nfound] = (lo, hi);
             nfound += 1;
         }
-        // in profile order; two regions sharing an edge strip keep it once
+        // in profile order (each region is; regions found out of order are sorted); two
+        // regions sharing an edge strip keep it once
         let strips = &mut out[..n];
-        strips.sort_unstable_by_key(|p| p.index);
+        if !strips.is_sorted_by_key(|p| p.index) {
+            strips.sort_unstable_by_key(|p| p.index);
+        }
         let mut kept = 0;
         for i in 0..n {
             if kept == 0 || out[i].index != out[kept - 1].index {
