@@ -476,7 +476,9 @@ impl WheelStrips {
     /// [`Self::at`] of the strips `ks` at once, the same arithmetic lane by lane (so the same
     /// results to the bit): each strip's steps are a serial chain (square root, division, table
     /// lookup), which the processor overlaps when the lanes' steps are interleaved. A lane whose
-    /// steps take a fallback is evaluated by [`Self::at`] alone.
+    /// steps take a fallback is `None`, for [`Self::at`] alone if its strip is needed (the
+    /// fallback's circle search costs some 20 strips' steps, and a region's last batch reaches
+    /// past its edge).
     #[inline]
     fn at_lanes(
         &self,
@@ -554,7 +556,7 @@ impl WheelStrips {
         }
         std::array::from_fn(|l| {
             if alone[l] {
-                self.at(geometry, side, pose, z, ks[l])
+                None
             } else {
                 Some(self.strip(
                     pose,
@@ -736,7 +738,7 @@ impl WheelStrips {
 
     /// [`Self::overlap_regions`] with the strips evaluated by `at` (strip index to strip at the
     /// pose, `None` beside the rail), or [`LANES`] at once by `at_lanes` (where a region grows:
-    /// those beyond its edge are discarded).
+    /// those beyond its edge are discarded; a lane's `None` is left to `at`).
     #[inline]
     fn regions_by(
         &self,
@@ -810,9 +812,9 @@ impl WheelStrips {
             let mut lo = k;
             'lower: while lo > 0 {
                 // lo - 1, lo - 2, ... (repeated at the profile's end, not used)
-                let batch = at_lanes(std::array::from_fn(|i| lo.saturating_sub(i + 1)));
-                for p in batch.into_iter().take(lo.min(LANES)) {
-                    let Some(p) = p else {
+                let ks = std::array::from_fn(|i| lo.saturating_sub(i + 1));
+                for (p, k) in at_lanes(ks).into_iter().zip(ks).take(lo.min(LANES)) {
+                    let Some(p) = p.or_else(|| at(k)) else {
                         break 'lower;
                     };
                     lo -= 1;
@@ -826,9 +828,13 @@ impl WheelStrips {
             out[first..n].reverse();
             let mut hi = k;
             'upper: while hi < last {
-                let batch = at_lanes(std::array::from_fn(|i| (hi + i + 1).min(last)));
-                for p in batch.into_iter().take((last - hi).min(LANES)) {
-                    let Some(p) = p else {
+                let ks = std::array::from_fn(|i| (hi + i + 1).min(last));
+                for (p, k) in at_lanes(ks)
+                    .into_iter()
+                    .zip(ks)
+                    .take((last - hi).min(LANES))
+                {
+                    let Some(p) = p.or_else(|| at(k)) else {
                         break 'upper;
                     };
                     hi += 1;
