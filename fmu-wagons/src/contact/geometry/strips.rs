@@ -100,7 +100,8 @@ impl RailTable {
             return None;
         }
         let u = (s - self.s0) * self.inv_step;
-        let i = (u as usize).min(self.cubic.len() - 1);
+        // u >= 0 here: through i64, the conversion's range checks are fewer than to usize
+        let i = ((u as i64) as usize).min(self.cubic.len() - 1);
         let t = u - i as f64;
         let [c0, c1, c2, c3] = self.cubic[i];
         let v = c0 + t * (c1 + t * (c2 + t * c3));
