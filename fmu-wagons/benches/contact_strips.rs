@@ -6,10 +6,11 @@
 //! returned) is printed before the benchmarks.
 //!
 //! For a repeatable figure on a shared machine, count instructions instead:
-//! `STRIP_CALLS=1000 valgrind --tool=callgrind --toggle-collect='*overlap_regions*'
+//! `STRIP_CALLS=100 valgrind --tool=callgrind --toggle-collect='*WheelStrips::overlap_regions'
 //! target/release/deps/contact_strips-HASH` runs each case `STRIP_CALLS` times without
 //! criterion (divide the collected instructions by the calls); `STRIP_WIDTH_MM=0.1` (or 0.25)
-//! runs that case alone.
+//! runs that case alone. (The pattern names the function exactly: a `*...*` pattern would also
+//! match its closures, and callgrind toggles collection at each of them.)
 
 use criterion::{black_box, Criterion};
 use fmu_wagons::contact::geometry::*;
