@@ -7,6 +7,9 @@
 //! that instrumentation can be switched on only for the measured part; see `tools/callgrind-group`).
 //!
 //! `cargo run --release -p fmu-wagons --example group_profile -- prepare /tmp/curve.state`
+//!
+//! `GROUP_PROFILE_WAGON=path/to/wagon.toml` loads another wagon data file (e.g. a copy beside the
+//! shipped one with a setting changed, for a before/after on the same state).
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -16,11 +19,11 @@ use fmu_wagons::group::{SolverSettings, WagonGroup};
 
 fn load() -> (WagonGroup, SolverSettings) {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let (mut g, solver) = WagonGroup::load(
-        &root.join("resources/wagon.toml"),
-        &root.join("../fmu-ltd/resources/train4.toml"),
-    )
-    .expect("the shipped data loads");
+    let wagon = std::env::var_os("GROUP_PROFILE_WAGON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root.join("resources/wagon.toml"));
+    let (mut g, solver) = WagonGroup::load(&wagon, &root.join("../fmu-ltd/resources/train4.toml"))
+        .expect("the wagon data loads");
     g.inputs.front_force = 25_000.0;
     (g, solver)
 }

@@ -13,7 +13,7 @@ use std::sync::OnceLock;
 
 use fmu_wagons::contact::creep::WheelsetMotion;
 use fmu_wagons::contact::wheelset::{
-    ContactSettings, WheelsetContactModel, WheelsetLoads, WheelsetPose,
+    BandScratch, ContactSettings, WheelsetContactModel, WheelsetLoads, WheelsetPose,
 };
 
 struct Setup {
@@ -251,27 +251,30 @@ fn pushed_into_the_flange_the_model_has_neither_wall_nor_fall() {
     }
 }
 
-/// The strip width of the data (`[contact.band.strips] width`, 0.25 mm) against strips 0.05 mm
-/// wide, on the flanging wheel in the band (|y| 6.0-6.6 mm, yaw 0 and +-10 mrad, 100 and 200
+/// The strips of the data (`[contact.band.strips]`: 0.25 mm wide, 2 lead steps) against strips
+/// 0.05 mm wide with the lead converged (6 steps), on the flanging wheel in the band (|y| 6.0-6.6 mm, yaw 0 and +-10 mrad, 100 and 200
 /// um below the rigid pose): Y and Q within 2 % of the wheel's resultant |(Y, Q)|, below the
 /// model's own error there (Kik-Piotrowski +4..+14 % against the half-space solution in the
 /// band, contact_halfspace.rs). The width sets the cost (each strip in overlap is evaluated);
 /// the figures say what another would cost in accuracy. Measured: 0.1 mm 0.20 %, 0.25 mm
 /// 0.88 %, 0.5 mm 4.1 %, 1 mm 14 % (the narrow flange patches of a light flange contact, a
 /// few strips wide at 0.5 mm, converge slowest; there Y alone is off by up to 3 % of
-/// itself at 0.25 mm).
+/// itself at 0.25 mm). The lead's third step changes none of these figures beyond 0.02 %.
 #[test]
 fn the_strip_width_of_the_data_is_converged() {
     let s = setup();
     let dir = common::crate_dir();
-    let with_width = |width: f64| {
+    let with_width = |width: f64, lead_iterations: usize| {
         let mut t = s.settings.clone();
         t.band.strips.width = width;
+        t.band.strips.lead_iterations = lead_iterations;
         WheelsetContactModel::new(&t, &dir).unwrap()
     };
-    let fine = with_width(5e-5);
+    // the reference's lead converged (6 steps: 1.6e-11 m of gap, contact_strips.rs)
+    let fine = with_width(5e-5, 6);
     let widths = [1e-4, 2.5e-4, 5e-4, 1e-3];
-    let coarse: Vec<WheelsetContactModel> = widths.iter().map(|&w| with_width(w)).collect();
+    let lead = s.settings.band.strips.lead_iterations;
+    let coarse: Vec<WheelsetContactModel> = widths.iter().map(|&w| with_width(w, lead)).collect();
     let mut worst = [0.0f64; 4];
     let mut worst_data = 0.0f64;
     for yaw in [-0.01, 0.0, 0.01] {
@@ -306,4 +309,34 @@ fn the_strip_width_of_the_data_is_converged() {
         worst_data * 100.0
     );
     assert!(worst_data < 0.02, "{worst_data}");
+}
+
+/// The step loop's evaluation in a reused scratch (`evaluate_loads_in`) equals
+/// `evaluate_loads` (buffers on the stack) bit for bit, on the table's points, in the hand-over
+/// and on the band's strips, the scratch carrying the previous pose's strips into each call.
+#[test]
+fn the_scratch_gives_the_stack_buffers_results() {
+    let s = setup();
+    let mut scratch = BandScratch::new();
+    let mut in_band = 0;
+    for k in 0..400 {
+        let (mut pose, motion) = common::varied_wheelset_case(s.model.table(), k, 400);
+        pose.y *= 7.0 / 8.0;
+        let rigid = s.model.table().lookup_lean(pose.y, pose.yaw).unwrap();
+        pose.z = rigid.z - 1.5e-4;
+        pose.roll = rigid.roll;
+        let a = s
+            .model
+            .evaluate_loads(&pose, &motion, 0.0, f64::NAN)
+            .unwrap();
+        let b = s
+            .model
+            .evaluate_loads_in(&pose, &motion, 0.0, f64::NAN, &mut scratch)
+            .unwrap();
+        assert_eq!(a, b, "pose {pose:?}");
+        if pose.y.abs() > s.settings.band.handover_start {
+            in_band += 1;
+        }
+    }
+    assert!(in_band > 40, "{in_band}");
 }

@@ -497,7 +497,14 @@ impl WheelsetContactModel {
         spin_guess: f64,
     ) -> Result<WheelsetForces, ContactError> {
         let mut out = WheelsetForces::default();
-        let loads = self.evaluate_impl(pose, motion, spin_up_torque, spin_guess, Some(&mut out))?;
+        let loads = self.evaluate_impl(
+            pose,
+            motion,
+            spin_up_torque,
+            spin_guess,
+            Some(&mut out),
+            None,
+        )?;
         out.force = loads.force;
         out.moment = loads.moment;
         out.spin_speed = loads.spin_speed;
@@ -519,7 +526,29 @@ impl WheelsetContactModel {
         spin_up_torque: f64,
         spin_guess: f64,
     ) -> Result<WheelsetLoads, ContactError> {
-        self.evaluate_impl(pose, motion, spin_up_torque, spin_guess, None)
+        self.evaluate_impl(pose, motion, spin_up_torque, spin_guess, None, None)
+    }
+
+    /// [`Self::evaluate_loads`] with the flange band's strips in `scratch` instead of buffers on
+    /// the stack (about 64 kB, zeroed at every call on a wheel in the band: 16 k of its 88 k
+    /// instructions, and a pass through the L1 cache). The same results bit for bit. The
+    /// step loop keeps one [`BandScratch`] and passes it to every wheelset.
+    pub fn evaluate_loads_in(
+        &self,
+        pose: &WheelsetPose,
+        motion: &WheelsetMotion,
+        spin_up_torque: f64,
+        spin_guess: f64,
+        scratch: &mut BandScratch,
+    ) -> Result<WheelsetLoads, ContactError> {
+        self.evaluate_impl(
+            pose,
+            motion,
+            spin_up_torque,
+            spin_guess,
+            None,
+            Some(scratch),
+        )
     }
 
     /// Both evaluations: `details` receives each point's results when given (the full path);
@@ -538,15 +567,32 @@ impl WheelsetContactModel {
         spin_up_torque: f64,
         spin_guess: f64,
         details: Option<&mut WheelsetForces>,
+        mut scratch: Option<&mut BandScratch>,
     ) -> Result<WheelsetLoads, ContactError> {
         let (side, w) = self.band.weight(pose.y);
         if w == 0.0 || w.is_nan() {
             // NaN: the pose check inside names it
-            return self.evaluate_points(pose, motion, spin_up_torque, spin_guess, details, None);
+            return self.evaluate_points(
+                pose,
+                motion,
+                spin_up_torque,
+                spin_guess,
+                details,
+                None,
+                scratch,
+            );
         }
         if w == 1.0 {
             let band = Some(side);
-            return self.evaluate_points(pose, motion, spin_up_torque, spin_guess, details, band);
+            return self.evaluate_points(
+                pose,
+                motion,
+                spin_up_torque,
+                spin_guess,
+                details,
+                band,
+                scratch,
+            );
         }
         let (table_details, band_details) = if w < 0.5 {
             (details, None)
@@ -560,6 +606,7 @@ impl WheelsetContactModel {
             spin_guess,
             table_details,
             None,
+            None,
         )?;
         let b = self.evaluate_points(
             pose,
@@ -568,6 +615,7 @@ impl WheelsetContactModel {
             spin_guess,
             band_details,
             Some(side),
+            scratch.as_deref_mut(),
         )?;
         let mix = |x: f64, y: f64| x + w * (y - x);
         let mut out = WheelsetLoads {
@@ -599,6 +647,7 @@ impl WheelsetContactModel {
         spin_guess: f64,
         mut details: Option<&mut WheelsetForces>,
         band: Option<Side>,
+        mut scratch: Option<&mut BandScratch>,
     ) -> Result<WheelsetLoads, ContactError> {
         for (name, value) in [
             ("pose.y", pose.y),
@@ -655,7 +704,8 @@ impl WheelsetContactModel {
                 Side::Right => WheelSide::Right,
             };
             if band == Some(side) {
-                let patches = self.band_wheel(side, pose, wheel.points())?;
+                let patches =
+                    self.band_wheel(side, pose, wheel.points(), scratch.as_deref_mut())?;
                 if let Some(d) = details.as_deref_mut() {
                     d.wheels[w].count = patches.len;
                 }
@@ -817,6 +867,42 @@ impl WheelsetContactModel {
         side: Side,
         pose: &WheelsetPose,
         seeds: &[super::geometry::LeanPoint],
+        scratch: Option<&mut BandScratch>,
+    ) -> Result<BandPatches, ContactError> {
+        match scratch {
+            Some(b) => self.band_patches(
+                side,
+                pose,
+                seeds,
+                &mut b.strips,
+                [
+                    &mut b.centre,
+                    &mut b.width,
+                    &mut b.overlap,
+                    &mut b.curvature,
+                    &mut b.share,
+                ],
+            ),
+            None => {
+                let mut strips = [StripAtPose::default(); MAX_BAND_STRIPS];
+                let mut columns = [[0.0; MAX_BAND_STRIPS]; 5];
+                let [c, w, o, k, f] = &mut columns;
+                self.band_patches(side, pose, seeds, &mut strips, [c, w, o, k, f])
+            }
+        }
+    }
+
+    /// [`Self::band_wheel`] in the given buffers: the strips (at least as long as the regions
+    /// need) and Kik-Piotrowski's columns (centre, width, overlap, rolling curvature, force
+    /// share; as long as the strips). Their contents on entry do not matter.
+    #[inline(always)]
+    fn band_patches(
+        &self,
+        side: Side,
+        pose: &WheelsetPose,
+        seeds: &[super::geometry::LeanPoint],
+        strips: &mut [StripAtPose],
+        [centre, width, overlap, curvature, share]: [&mut [f64]; 5],
     ) -> Result<BandPatches, ContactError> {
         let b = &self.band;
         let mut seed = [0.0; 2];
@@ -824,7 +910,6 @@ impl WheelsetContactModel {
         for (s, p) in seed.iter_mut().zip(seeds) {
             *s = p.s_wheel;
         }
-        let mut strips = [StripAtPose::default(); MAX_BAND_STRIPS];
         let n = b.strips.overlap_regions(
             &b.geometry,
             side,
@@ -833,20 +918,15 @@ impl WheelsetContactModel {
             pose.z,
             pose.roll,
             &seed[..n_seeds],
-            &mut strips,
+            strips,
         )?;
         let strips = &strips[..n];
-        let mut centre = [0.0; MAX_BAND_STRIPS];
-        let mut width = [0.0; MAX_BAND_STRIPS];
-        let mut overlap = [0.0; MAX_BAND_STRIPS];
-        let mut curvature = [0.0; MAX_BAND_STRIPS];
         for (j, q) in strips.iter().enumerate() {
             centre[j] = q.arc;
             width[j] = q.width;
             overlap[j] = q.overlap;
             curvature[j] = q.rolling_curvature;
         }
-        let mut share = [0.0; MAX_BAND_STRIPS];
         let patches: KpPatches = b.kp.solve(
             &Strips {
                 centre: &centre[..n],
@@ -954,6 +1034,40 @@ impl WheelsetContactModel {
                 limit,
             },
         })
+    }
+}
+
+/// Working memory of the flange band's evaluation (one wheel's strips and Kik-Piotrowski's
+/// columns, [`MAX_BAND_STRIPS`] each), allocated once by [`BandScratch::new`] and reused by
+/// [`WheelsetContactModel::evaluate_loads_in`]; what it holds between calls does not matter.
+#[derive(Debug, Clone)]
+pub struct BandScratch {
+    strips: Vec<StripAtPose>,
+    centre: Vec<f64>,
+    width: Vec<f64>,
+    overlap: Vec<f64>,
+    curvature: Vec<f64>,
+    share: Vec<f64>,
+}
+
+impl BandScratch {
+    /// Buffers for [`MAX_BAND_STRIPS`] strips (allocates; once, at start-up).
+    pub fn new() -> Self {
+        let column = || vec![0.0; MAX_BAND_STRIPS];
+        Self {
+            strips: vec![StripAtPose::default(); MAX_BAND_STRIPS],
+            centre: column(),
+            width: column(),
+            overlap: column(),
+            curvature: column(),
+            share: column(),
+        }
+    }
+}
+
+impl Default for BandScratch {
+    fn default() -> Self {
+        Self::new()
     }
 }
 

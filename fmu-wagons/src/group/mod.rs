@@ -29,8 +29,8 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::contact::creep::WheelsetMotion;
 use crate::contact::wheelset::{
-    ContactError, ContactSettings, WheelsetContactModel, WheelsetForces, WheelsetLoads,
-    WheelsetPose,
+    BandScratch, ContactError, ContactSettings, WheelsetContactModel, WheelsetForces,
+    WheelsetLoads, WheelsetPose,
 };
 use crate::data::WagonData;
 use crate::dynamics::body::{slot, BodyKinematics, Joint};
@@ -245,6 +245,8 @@ pub struct WagonGroup {
     /// Per wheelset, the rail forces of the last evaluation (the points' details:
     /// [`Self::wheelset_contact_details`]).
     pub wheel_forces: Vec<WheelsetLoads>,
+    /// The flange band's working memory, reused by every wheelset's contact evaluation.
+    band_scratch: BandScratch,
     /// Coupler forces inside the group of the last evaluation (front to rear: 119, 118, 117), N.
     pub coupler_forces: [f64; WAGONS - 1],
 }
@@ -466,6 +468,7 @@ impl WagonGroup {
             force: vec![Vector3::zeros(); n_bodies],
             moment: vec![Vector3::zeros(); n_bodies],
             wheel_forces: vec![WheelsetLoads::default(); WHEELSETS],
+            band_scratch: BandScratch::new(),
             coupler_forces: [0.0; WAGONS - 1],
             bodies,
             rest: None,
@@ -964,7 +967,13 @@ impl WagonGroup {
             let ws = self.wheelsets[k];
             let (pose, motion, torque, spin) = self.contact_inputs(k);
             // the lean evaluation: the step loop reads no point details
-            let r = match self.contact.evaluate_loads(&pose, &motion, torque, spin) {
+            let r = match self.contact.evaluate_loads_in(
+                &pose,
+                &motion,
+                torque,
+                spin,
+                &mut self.band_scratch,
+            ) {
                 Ok(r) => r,
                 // A lightly loaded wheelset whose adhesion cannot spin it up with the train
                 // (a wheel unloading in flange contact): it slips, and the spin-up torque,
@@ -973,9 +982,14 @@ impl WagonGroup {
                 Err(ContactError::Creep(crate::contact::creep::CreepError::Spin(_)))
                     if torque != 0.0 =>
                 {
-                    self.contact
-                        .evaluate_loads(&pose, &motion, 0.0, spin)
-                        .map_err(|e| self.contact_error(k, t, e))?
+                    let r = self.contact.evaluate_loads_in(
+                        &pose,
+                        &motion,
+                        0.0,
+                        spin,
+                        &mut self.band_scratch,
+                    );
+                    r.map_err(|e| self.contact_error(k, t, e))?
                 }
                 Err(e) => return Err(self.contact_error(k, t, e)),
             };
