@@ -567,7 +567,7 @@ impl WheelsetContactModel {
         spin_up_torque: f64,
         spin_guess: f64,
         details: Option<&mut WheelsetForces>,
-        mut scratch: Option<&mut BandScratch>,
+        scratch: Option<&mut BandScratch>,
     ) -> Result<WheelsetLoads, ContactError> {
         let (side, w) = self.band.weight(pose.y);
         if w == 0.0 || w.is_nan() {
@@ -615,7 +615,7 @@ impl WheelsetContactModel {
             spin_guess,
             band_details,
             Some(side),
-            scratch.as_deref_mut(),
+            scratch,
         )?;
         let mix = |x: f64, y: f64| x + w * (y - x);
         let mut out = WheelsetLoads {
@@ -639,6 +639,7 @@ impl WheelsetContactModel {
     /// One evaluation: every wheel's points from the table, but the `band` wheel's (if any)
     /// from its strips at the pose with Kik-Piotrowski.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn evaluate_points(
         &self,
         pose: &WheelsetPose,
