@@ -78,26 +78,28 @@ const YAWS: [f64; 5] = [-0.02, -0.01, 0.0, 0.01, 0.02];
 fn off_the_handover_the_model_is_one_of_the_two() {
     let s = setup();
     let (start, end) = (s.settings.band.handover_start, s.settings.band.handover_end);
-    let mut checked = 0;
+    let (mut on_table, mut on_strips) = (0, 0);
     for sign in [1.0, -1.0] {
         for yaw in YAWS {
-            for k in 0..=40 {
+            // to 7 mm: inside the table, short of the flange-climb limit
+            for k in 0..=70 {
                 let y = sign * 1e-4 * k as f64;
                 let pose = lowered(y, yaw, 1.5e-4);
                 let m = loads(&s.model, &pose);
                 let reference = if y.abs() <= start {
+                    on_table += 1;
                     loads(&s.table, &pose)
                 } else if y.abs() >= end {
+                    on_strips += 1;
                     loads(&s.band, &pose)
                 } else {
                     continue;
                 };
                 assert_eq!(m, reference, "y {y} yaw {yaw}");
-                checked += 1;
             }
         }
     }
-    assert!(checked > 350, "{checked}");
+    assert!(on_table > 500 && on_strips > 100, "{on_table} {on_strips}");
 }
 
 /// Where the two are blended (|y| 5.6-5.9 mm, yaw +-20 mrad, the wheelset 100-200 um below the
@@ -149,8 +151,9 @@ fn where_the_handover_blends_the_table_and_the_strips_agree() {
 /// Through the hand-over along the loaded path (150 um below the rigid pose, 5.5 to 6.0 mm in
 /// 1 um steps, yaw 0 and 10 mrad) no step of the model's forces exceeds what the blend of two
 /// continuous evaluations allows: `m = a + w (b - a)` changes by at most `max(|da|, |db|) +
-/// |dw| |b - a|`, with `|dw| <= 1.5 dy / (end - start)` (the C1 weight's steepest slope). A
-/// weight that jumped, or details and forces from different evaluations, would exceed it.
+/// |dw| |b - a|`, with `|dw| <= 1.5 dy / (end - start)` (the weight's steepest slope). A
+/// weight that jumped would exceed it; a jump of either evaluation itself would not (the
+/// push test below bounds the strips' own steps at a fixed pose).
 #[test]
 fn through_the_handover_the_forces_are_continuous() {
     let s = setup();
@@ -339,4 +342,38 @@ fn the_scratch_gives_the_stack_buffers_results() {
         }
     }
     assert!(in_band > 40, "{in_band}");
+}
+
+/// Bad `[contact.band]` settings are refused naming the key.
+#[test]
+fn bad_band_settings_are_named() {
+    let s = setup();
+    let dir = common::crate_dir();
+    let refused = |change: &dyn Fn(&mut ContactSettings), key: &str| {
+        let mut t = s.settings.clone();
+        change(&mut t);
+        let e = WheelsetContactModel::new(&t, &dir)
+            .err()
+            .unwrap_or_else(|| panic!("{key}: accepted"))
+            .to_string();
+        assert!(e.contains(key), "{key}: {e}");
+    };
+    refused(&|t| t.band.handover_start = -1e-3, "band.handover_start");
+    refused(
+        &|t| t.band.handover_end = t.band.handover_start,
+        "band.handover_end",
+    );
+    refused(
+        &|t| t.band.virtual_penetration = 0.0,
+        "band.virtual_penetration",
+    );
+    refused(
+        &|t| t.band.virtual_penetration = f64::NAN,
+        "band.virtual_penetration",
+    );
+    refused(&|t| t.band.strips.width = 0.0, "strips.width");
+    refused(
+        &|t| t.band.strips.lead_iterations = 0,
+        "strips.lead_iterations",
+    );
 }

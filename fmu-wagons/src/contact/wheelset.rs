@@ -368,8 +368,9 @@ struct BandModel {
 
 impl BandModel {
     /// The flanging wheel (left for y > 0) and its weight in the blend: 0 up to
-    /// `start`, 1 from `end`, `3 t^2 - 2 t^3` between (C1, so the forces' slope is continuous
-    /// too).
+    /// `start`, 1 from `end`, `3 t^2 - 2 t^3` between (C1: the blend adds no kink of its own;
+    /// its slope adds `w' (b - a)` to the forces' stiffness, at most 1.5 / (end - start) times
+    /// the two evaluations' difference).
     fn weight(&self, y: f64) -> (Side, f64) {
         let side = if y > 0.0 { Side::Left } else { Side::Right };
         let t = ((y.abs() - self.start) / (self.end - self.start)).clamp(0.0, 1.0);
@@ -461,7 +462,12 @@ impl WheelsetContactModel {
         }
         let band = BandModel {
             strips: WheelStrips::new(&geometry, b.strips)?,
-            kp: KikPiotrowski::new(modulus, b.virtual_penetration)?,
+            kp: KikPiotrowski::new(modulus, b.virtual_penetration).map_err(|e| {
+                bad(
+                    "band.virtual_penetration",
+                    format!("= {}: {e}", b.virtual_penetration),
+                )
+            })?,
             geometry,
             start: b.handover_start,
             end: b.handover_end,
@@ -485,7 +491,10 @@ impl WheelsetContactModel {
         &self.creep
     }
 
-    /// Rail forces on one wheelset at its own pose. `pose`: see [`WheelsetPose`]; `motion`: the
+    /// Rail forces on one wheelset at its own pose. In the band's hand-over
+    /// ([`BandSettings`]) the totals are blended while the points are those of the evaluation
+    /// with the larger weight: there the points' forces do not sum to the totals (by up to the
+    /// two evaluations' difference, a few % of Q). `pose`: see [`WheelsetPose`]; `motion`: the
     /// wheelset's velocities in the track axes (yaw_rate absolute, incl. the frame's V kappa);
     /// its `yaw` and `roll` are replaced by the pose's. `spin_up_torque` = I_y a / r0 (N m);
     /// `spin_guess` (rad/s) from the last accepted step (NaN: solved cold). No allocation; O(1).
@@ -861,7 +870,8 @@ impl WheelsetContactModel {
     /// force-weighted centroid (the strips' point, contact angle and radius interpolated there,
     /// so it moves continuously), with the patch's equivalent ellipse and its elastic normal
     /// force (`kinematics.normal_force`; the caller adds the damping). No allocation: the
-    /// strips live in buffers of [`MAX_BAND_STRIPS`] on the stack.
+    /// strips live in `scratch`, or without one in buffers of [`MAX_BAND_STRIPS`] on the stack
+    /// ([`Self::band_wheel_on_stack`]).
     #[inline(never)]
     fn band_wheel(
         &self,
@@ -884,13 +894,23 @@ impl WheelsetContactModel {
                     &mut b.share,
                 ],
             ),
-            None => {
-                let mut strips = [StripAtPose::default(); MAX_BAND_STRIPS];
-                let mut columns = [[0.0; MAX_BAND_STRIPS]; 5];
-                let [c, w, o, k, f] = &mut columns;
-                self.band_patches(side, pose, seeds, &mut strips, [c, w, o, k, f])
-            }
+            None => self.band_wheel_on_stack(side, pose, seeds),
         }
+    }
+
+    /// [`Self::band_wheel`] in buffers on the stack (about 64 kB, zeroed per call), in its own
+    /// frame so that the scratch path's frame stays small.
+    #[inline(never)]
+    fn band_wheel_on_stack(
+        &self,
+        side: Side,
+        pose: &WheelsetPose,
+        seeds: &[super::geometry::LeanPoint],
+    ) -> Result<BandPatches, ContactError> {
+        let mut strips = [StripAtPose::default(); MAX_BAND_STRIPS];
+        let mut columns = [[0.0; MAX_BAND_STRIPS]; 5];
+        let [c, w, o, k, f] = &mut columns;
+        self.band_patches(side, pose, seeds, &mut strips, [c, w, o, k, f])
     }
 
     /// [`Self::band_wheel`] in the given buffers: the strips (at least as long as the regions
