@@ -388,8 +388,9 @@ fn rebased_inputs_equal_a_fresh_evaluation() {
 /// at the front): at every 1 ms step of the next 0.3 s each wheelset's lean contact result in
 /// the group (`wheel_forces`, from `evaluate_loads`) equals the full evaluation at the same
 /// inputs (`wheelset_contact_details`) bit for bit (the same arithmetic in the same order);
-/// the run has flange contact (a wheel's Y above 20 kN), so both tread and flange points are
-/// compared.
+/// the run has flange contact (a wheel's Y above 20 kN) and wheelsets beyond the flange band's
+/// hand-over (on their strips with Kik-Piotrowski), so the table's tread and flange points and
+/// the band's patches are all compared.
 #[test]
 fn lean_contact_in_the_curve_run_equals_the_full_evaluation() {
     let (mut g, solver) = load();
@@ -399,6 +400,7 @@ fn lean_contact_in_the_curve_run_equals_the_full_evaluation() {
     let mut integ = SemiImplicitEuler::new(g.dofs);
     let mut a = vec![0.0; g.dofs];
     let mut y_max: f64 = 0.0;
+    let mut shift_max: f64 = 0.0;
     for k in 0..6300 {
         let t = k as f64 * 1e-3;
         integ
@@ -428,9 +430,21 @@ fn lean_contact_in_the_curve_run_equals_the_full_evaluation() {
                 .max(lean.wheels[0].lateral)
                 .max(lean.wheels[1].lateral);
         }
+        for wagon in 0..4 {
+            for axle in 0..4 {
+                let body = WagonGroup::body_index(wagon, layout::WHEELSET + axle);
+                shift_max = shift_max.max(g.unpack(body, &q)[1].abs());
+            }
+        }
     }
     assert!(
         y_max > 20e3,
         "largest Y {y_max} N: no flange contact in the run"
+    );
+    // the lean and full paths compared in the flange band's own contact too
+    let (_, band) = g.contact_model().band_handover();
+    assert!(
+        shift_max > band,
+        "largest |y| {shift_max} m: no wheelset beyond the band's hand-over {band} m"
     );
 }

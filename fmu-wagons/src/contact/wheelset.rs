@@ -491,6 +491,11 @@ impl WheelsetContactModel {
         &self.creep
     }
 
+    /// The band's hand-over range in |y|, m: `(handover_start, handover_end)`.
+    pub fn band_handover(&self) -> (f64, f64) {
+        (self.band.start, self.band.end)
+    }
+
     /// Rail forces on one wheelset at its own pose. In the band's hand-over
     /// ([`BandSettings`]) the totals are blended while the points are those of the evaluation
     /// with the larger weight: there the points' forces do not sum to the totals (by up to the
