@@ -377,3 +377,59 @@ fn bad_band_settings_are_named() {
         "strips.lead_iterations",
     );
 }
+
+/// A band patch's normal force is the sum of its strips' forces along their own normals: over
+/// the wheel, `N sin(delta)` and `N cos(delta)` of the model's points (rolling, no motion across
+/// the rails, so no damping) equal `sum F_j sin(delta_j)` and `sum F_j cos(delta_j)` of the same
+/// strips solved directly (their Kik-Piotrowski shares), to 1e-9 of the wheel's force. A patch
+/// taken along the rail normal at its centroid instead is off by the spread of its contact
+/// angle (the flange patches of 6.2-6.6 mm run over tens of degrees).
+#[test]
+#[ignore = "fails today by 0.5-3 %: main takes a patch's force along the rail normal at its \
+            centroid; branch patch-resultant (bd76b54) sums the strips' forces and passes it, \
+            to land with a rerun of the Python suite and the study"]
+fn a_band_patch_carries_its_strips_forces_along_their_normals() {
+    use fmu_wagons::contact::geometry::{Side, WheelStrips, WheelsetGeometry};
+    use fmu_wagons::contact::hertz::ContactModulus;
+    use fmu_wagons::contact::kik_piotrowski::KikPiotrowski;
+    let s = setup();
+    let (_, w, r) = common::wagon_loaded_pose_settings();
+    let c = &s.settings;
+    let geometry = WheelsetGeometry::new(&w, &r, c.track, c.search).unwrap();
+    let strips = WheelStrips::new(&geometry, c.band.strips).unwrap();
+    let modulus =
+        ContactModulus::identical(c.material.young_modulus, c.material.poisson_ratio).unwrap();
+    let kp = KikPiotrowski::new(modulus, c.band.virtual_penetration).unwrap();
+    let mut worst = 0.0f64;
+    for yaw in [-0.01, 0.0, 0.01] {
+        for k in 0..=8 {
+            let y = 0.006 + 1e-4 * k as f64 * 0.75;
+            let pose = lowered(y, yaw, 1.5e-4);
+            let out =
+                common::overlap_strips(&strips, &geometry, s.band.table(), Side::Left, &pose, 800);
+            let columns = common::StripColumns::new(&out);
+            let mut share = vec![0.0; out.len()];
+            kp.solve(&columns.strips(), &mut share).unwrap();
+            let (mut lat, mut ver) = (0.0, 0.0);
+            for (q, f) in out.iter().zip(&share) {
+                lat += f * q.contact_angle.sin();
+                ver += f * q.contact_angle.cos();
+            }
+            let d = s.band.evaluate(&pose, &rolling(), 0.0, f64::NAN).unwrap();
+            let wheel = &d.wheels[0];
+            let (mut mlat, mut mver) = (0.0, 0.0);
+            for p in &wheel.points[..wheel.count] {
+                mlat += p.normal_force * p.contact_angle.sin();
+                mver += p.normal_force * p.contact_angle.cos();
+            }
+            let scale = lat.hypot(ver);
+            let e = (mlat - lat).abs().max((mver - ver).abs()) / scale;
+            worst = worst.max(e);
+            assert!(
+                e < 1e-9,
+                "y {y} yaw {yaw}: model ({mlat}, {mver}) strips ({lat}, {ver})"
+            );
+        }
+    }
+    println!("largest difference {worst:e} of the wheel's force");
+}
