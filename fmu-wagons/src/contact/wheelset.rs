@@ -584,20 +584,9 @@ impl WheelsetContactModel {
         scratch: Option<&mut BandScratch>,
     ) -> Result<WheelsetLoads, ContactError> {
         let (side, w) = self.band.weight(pose.y);
-        if w == 0.0 || w.is_nan() {
-            // NaN: the pose check inside names it
-            return self.evaluate_points(
-                pose,
-                motion,
-                spin_up_torque,
-                spin_guess,
-                details,
-                None,
-                scratch,
-            );
-        }
-        if w == 1.0 {
-            let band = Some(side);
+        if w == 0.0 || w == 1.0 || w.is_nan() {
+            // one evaluation (NaN: the pose check inside names it)
+            let band = (w == 1.0).then_some(side);
             return self.evaluate_points(
                 pose,
                 motion,
