@@ -882,6 +882,15 @@ pub enum WheelSide {
     Right,
 }
 
+impl From<super::geometry::Side> for WheelSide {
+    fn from(side: super::geometry::Side) -> Self {
+        match side {
+            super::geometry::Side::Left => WheelSide::Left,
+            super::geometry::Side::Right => WheelSide::Right,
+        }
+    }
+}
+
 /// One contact point as the contact geometry delivers it (issue 5), in the wheelset's axes
 /// (x forward, y along the axle to the left, z up, origin at the wheelset centre).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1108,10 +1108,7 @@ impl WheelsetGeometry {
                 chosen.swap(0, 1);
                 raised.swap(0, 1);
             }
-            let wside = match side {
-                Side::Left => super::creep::WheelSide::Left,
-                Side::Right => super::creep::WheelSide::Right,
-            };
+            let wside = super::creep::WheelSide::from(side);
             let attitude = super::creep::WheelsetMotion {
                 yaw,
                 roll,

@@ -701,12 +701,23 @@ impl WheelsetContactModel {
             let w = [v[0], cr * v[1] - sr * v[2], sr * v[1] + cr * v[2]];
             [cp * w[0] - sp * w[1], sp * w[0] + cp * w[1], w[2]]
         };
+        // A loaded point's contact frame and position, and its normal force: the elastic one
+        // (`normal_force` of `k`) plus the normal damping from the approach rate, the velocity
+        // of the wheelset's point across the rail (y, z: motion along the uniform rail changes
+        // no approach), never below zero.
+        let damped = |k: &ContactPointKinematics| {
+            let (frame, position) = k.frame_and_position();
+            let rho = to_track(position);
+            let nrm = to_track(frame.n);
+            let vy = motion.lateral_velocity + motion.yaw_rate * rho[0] - motion.roll_rate * rho[2];
+            let vz = motion.vertical_velocity + motion.roll_rate * rho[1];
+            let approach_rate = -(vy * nrm[1] + vz * nrm[2]);
+            let normal = (k.normal_force + self.normal_damping * approach_rate).max(0.0);
+            ((frame, position), normal)
+        };
         for (w, side) in [Side::Left, Side::Right].into_iter().enumerate() {
             let wheel = c.wheel(side);
-            let wside = match side {
-                Side::Left => WheelSide::Left,
-                Side::Right => WheelSide::Right,
-            };
+            let wside = WheelSide::from(side);
             if band == Some(side) {
                 let patches =
                     self.band_wheel(side, pose, wheel.points(), scratch.as_deref_mut())?;
@@ -714,20 +725,9 @@ impl WheelsetContactModel {
                     d.wheels[w].count = patches.len;
                 }
                 for (k, q) in patches.items[..patches.len].iter().enumerate() {
-                    kin[n_loaded] = ContactPointKinematics {
-                        side: wside,
-                        ..q.kinematics
-                    };
-                    let (frame, position) = kin[n_loaded].frame_and_position();
-                    geometry[n_loaded] = (frame, position);
-                    let rho = to_track(position);
-                    let nrm = to_track(frame.n);
-                    let vy = motion.lateral_velocity + motion.yaw_rate * rho[0]
-                        - motion.roll_rate * rho[2];
-                    let vz = motion.vertical_velocity + motion.roll_rate * rho[1];
-                    let approach_rate = -(vy * nrm[1] + vz * nrm[2]);
-                    let elastic = q.kinematics.normal_force;
-                    let normal = (elastic + self.normal_damping * approach_rate).max(0.0);
+                    kin[n_loaded] = q.kinematics;
+                    let normal;
+                    (geometry[n_loaded], normal) = damped(&kin[n_loaded]);
                     kin[n_loaded].normal_force = normal;
                     owner[n_loaded] = (w, k);
                     if let Some(d) = details.as_deref_mut() {
@@ -779,17 +779,8 @@ impl WheelsetContactModel {
                     semi_axes: [h.a, h.b],
                     normal_force: h.normal_force,
                 };
-                // Normal damping from the approach rate: the velocity of the wheelset's point
-                // across the rail (y, z: motion along the uniform rail changes no approach).
-                let (frame, position) = kin[n_loaded].frame_and_position();
-                geometry[n_loaded] = (frame, position);
-                let rho = to_track(position);
-                let nrm = to_track(frame.n);
-                let vy =
-                    motion.lateral_velocity + motion.yaw_rate * rho[0] - motion.roll_rate * rho[2];
-                let vz = motion.vertical_velocity + motion.roll_rate * rho[1];
-                let approach_rate = -(vy * nrm[1] + vz * nrm[2]);
-                let normal = (h.normal_force + self.normal_damping * approach_rate).max(0.0);
+                let normal;
+                (geometry[n_loaded], normal) = damped(&kin[n_loaded]);
                 kin[n_loaded].normal_force = normal;
                 owner[n_loaded] = (w, k);
                 if let Some(d) = details.as_deref_mut() {
@@ -951,10 +942,7 @@ impl WheelsetContactModel {
             },
             &mut share[..n],
         )?;
-        let wside = match side {
-            Side::Left => WheelSide::Left,
-            Side::Right => WheelSide::Right,
-        };
+        let wside = WheelSide::from(side);
         let attitude = WheelsetMotion {
             yaw: pose.yaw,
             roll: pose.roll,

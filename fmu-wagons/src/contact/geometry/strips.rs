@@ -698,12 +698,7 @@ impl WheelStrips {
         seeds: &[f64],
         out: &mut [StripAtPose],
     ) -> Result<usize, StripError> {
-        for (name, value) in [("y", y), ("yaw", yaw), ("z", z), ("roll", roll)] {
-            if !value.is_finite() {
-                return Err(StripError::NotFinite { name, value });
-            }
-        }
-        let pose = Pose::new(y, yaw, roll);
+        let pose = checked_pose(y, yaw, z, roll)?;
         self.regions_by(
             |k| self.at(geometry, side, &pose, z, k),
             |ks| self.at_lanes(geometry, side, &pose, z, ks),
@@ -727,12 +722,7 @@ impl WheelStrips {
         seeds: &[f64],
         out: &mut [StripAtPose],
     ) -> Result<usize, StripError> {
-        for (name, value) in [("y", y), ("yaw", yaw), ("z", z), ("roll", roll)] {
-            if !value.is_finite() {
-                return Err(StripError::NotFinite { name, value });
-            }
-        }
-        let pose = Pose::new(y, yaw, roll);
+        let pose = checked_pose(y, yaw, z, roll)?;
         let at = |k| self.at_reference(geometry, side, &pose, z, k);
         self.regions_by(at, |ks: [usize; LANES]| ks.map(at), seeds, out)
     }
@@ -868,4 +858,15 @@ impl WheelStrips {
         n = kept;
         Ok(n)
     }
+}
+
+/// The pose of [`WheelStrips::overlap_regions`] from its inputs, each checked finite (z only
+/// checked: it enters the gaps, not the pose).
+fn checked_pose(y: f64, yaw: f64, z: f64, roll: f64) -> Result<Pose, StripError> {
+    for (name, value) in [("y", y), ("yaw", yaw), ("z", z), ("roll", roll)] {
+        if !value.is_finite() {
+            return Err(StripError::NotFinite { name, value });
+        }
+    }
+    Ok(Pose::new(y, yaw, roll))
 }
