@@ -161,18 +161,10 @@ fn bench(c: &mut Criterion) {
     }
 }
 
-/// The `k`-th of [`VARIANTS`] poses with |y| in `[lo, hi]` (both signs), as
-/// `common::varied_wheelset_case` otherwise (yaw +-10 mrad, 120-200 um below the rigid pose,
-/// moving), warm-started 1e-6 off its spin.
+/// The `k`-th of [`VARIANTS`] poses with |y| in `[lo, hi]` (both signs,
+/// `common::varied_wheelset_case_between`), warm-started 1e-6 off its spin.
 fn band_case(model: &WheelsetContactModel, k: usize, lo: f64, hi: f64) -> Case {
-    let (mut pose, motion) = common::varied_wheelset_case(model.table(), k, VARIANTS);
-    let u = (k * 37 % VARIANTS) as f64 / VARIANTS as f64;
-    let v = (k * 101 % VARIANTS) as f64 / VARIANTS as f64;
-    let sign = if k.is_multiple_of(2) { 1.0 } else { -1.0 };
-    pose.y = sign * (lo + (hi - lo) * u);
-    let rigid = model.table().lookup(pose.y, pose.yaw).unwrap();
-    pose.z = rigid.z - 120e-6 - 80e-6 * v;
-    pose.roll = rigid.roll + 1e-5 * (u - 0.5);
+    let (pose, motion) = common::varied_wheelset_case_between(model.table(), k, VARIANTS, lo, hi);
     let f = model.evaluate(&pose, &motion, 0.0, f64::NAN).unwrap();
     Case {
         pose,

@@ -323,11 +323,8 @@ fn the_scratch_gives_the_stack_buffers_results() {
     let mut scratch = BandScratch::new();
     let mut in_band = 0;
     for k in 0..400 {
-        let (mut pose, motion) = common::varied_wheelset_case(s.model.table(), k, 400);
-        pose.y *= 7.0 / 8.0;
-        let rigid = s.model.table().lookup_lean(pose.y, pose.yaw).unwrap();
-        pose.z = rigid.z - 1.5e-4;
-        pose.roll = rigid.roll;
+        let (pose, motion) =
+            common::varied_wheelset_case_between(s.model.table(), k, 400, 0.0, 0.007);
         let a = s
             .model
             .evaluate_loads(&pose, &motion, 0.0, f64::NAN)

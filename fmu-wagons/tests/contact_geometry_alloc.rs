@@ -93,11 +93,8 @@ fn lookup_does_not_allocate() {
     let before = common::allocations();
     let mut sum = 0.0;
     for k in 0..300 {
-        let (mut pose, motion) = common::varied_wheelset_case(model.table(), k, 300);
-        pose.y *= 7.0 / 8.0;
-        let rigid = model.table().lookup_lean(pose.y, pose.yaw).unwrap();
-        pose.z = rigid.z - 1.5e-4;
-        pose.roll = rigid.roll;
+        let (pose, motion) =
+            common::varied_wheelset_case_between(model.table(), k, 300, 0.0, 0.007);
         match model.evaluate_loads(&pose, &motion, 0.0, f64::NAN) {
             Ok(f) => sum += f.force[2],
             Err(_) => sum += 1.0,

@@ -161,9 +161,31 @@ pub fn varied_wheelset_case(
     k: usize,
     n: usize,
 ) -> (WheelsetPose, WheelsetMotion) {
+    varied_case(table, k, n, |u| -0.008 + 0.016 * u)
+}
+
+/// [`varied_wheelset_case`] with |y| in `[lo, hi]` (m), left and right alternately.
+pub fn varied_wheelset_case_between(
+    table: &ContactTable,
+    k: usize,
+    n: usize,
+    lo: f64,
+    hi: f64,
+) -> (WheelsetPose, WheelsetMotion) {
+    let sign = if k.is_multiple_of(2) { 1.0 } else { -1.0 };
+    varied_case(table, k, n, |u| sign * (lo + (hi - lo) * u))
+}
+
+/// The varied cases with the lateral shift `shift(u)` of the case's first spread `u` in [0, 1).
+fn varied_case(
+    table: &ContactTable,
+    k: usize,
+    n: usize,
+    shift: impl Fn(f64) -> f64,
+) -> (WheelsetPose, WheelsetMotion) {
     let u = (k * 37 % n) as f64 / n as f64;
     let v = (k * 101 % n) as f64 / n as f64;
-    let y = -0.008 + 0.016 * u;
+    let y = shift(u);
     let yaw = -0.01 + 0.02 * v;
     let rigid = table.lookup(y, yaw).unwrap();
     let pose = WheelsetPose {
