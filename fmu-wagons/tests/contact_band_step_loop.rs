@@ -382,9 +382,6 @@ fn bad_band_settings_are_named() {
 /// taken along the rail normal at its centroid instead is off by the spread of its contact
 /// angle (the flange patches of 6.2-6.6 mm run over tens of degrees).
 #[test]
-#[ignore = "fails today by 0.5-3 %: main takes a patch's force along the rail normal at its \
-            centroid; branch patch-resultant (bd76b54) sums the strips' forces and passes it, \
-            to land with a rerun of the Python suite and the study"]
 fn a_band_patch_carries_its_strips_forces_along_their_normals() {
     use fmu_wagons::contact::geometry::{Side, WheelStrips, WheelsetGeometry};
     use fmu_wagons::contact::hertz::ContactModulus;

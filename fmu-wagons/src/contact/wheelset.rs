@@ -971,7 +971,17 @@ impl WheelsetContactModel {
             };
             let lerp = |a: f64, b: f64| a + t * (b - a);
             let rho: [f64; 3] = std::array::from_fn(|i| lerp(p0.rho[i], p1.rho[i]));
-            let contact_angle = lerp(p0.contact_angle, p1.contact_angle);
+            // the patch's force is the sum of its strips' forces along their own normals
+            // (the rail's, in the track's cross-section): its direction and size, the point
+            // staying at the centroid on the surface
+            let (mut lateral, mut vertical) = (0.0, 0.0);
+            for (q, f) in strips[range.clone()].iter().zip(&share[range.clone()]) {
+                let (sd, cd) = q.contact_angle.sin_cos();
+                lateral += f * sd;
+                vertical += f * cd;
+            }
+            let contact_angle = lateral.atan2(vertical);
+            let normal_force = lateral.hypot(vertical);
             let (lateral_position, lead_angle, axle_contact_angle) =
                 super::creep::wheel_point_angles(wside, &attitude, rho, contact_angle);
             out.items[out.len] = BandPatch {
@@ -982,7 +992,7 @@ impl WheelsetContactModel {
                     contact_angle: axle_contact_angle,
                     lead_angle,
                     semi_axes: [patch.ellipse.a, patch.ellipse.b],
-                    normal_force: patch.normal_force,
+                    normal_force,
                 },
                 contact_angle,
                 penetration: patch.penetration,
