@@ -109,8 +109,9 @@ fn off_the_handover_the_model_is_one_of_the_two() {
 /// Hertzian gap by its construction (contact_kik_piotrowski.rs), and on the wide, nearly
 /// conformal overlaps of a deep approach the table's Hertz falls short of the half-space
 /// solution by up to 35 % where Kik-Piotrowski is within 13 % (contact_halfspace.rs).
-/// Measured: Q +1.2..+8.2 % (the most at 200 um and 20 mrad at 5.6 mm, 3.9 % at 5.9 mm), Y
-/// within 4.6 % of Q; mirror-symmetric to the last digit printed.
+/// Measured: Q at most +6.9 % (the patch force as its strips' resultant; +8.2 % when it was
+/// taken along the centroid's rail normal), Y within 4.4 % of Q; mirror-symmetric to the last
+/// digit printed.
 #[test]
 fn where_the_handover_blends_the_table_and_the_strips_agree() {
     let s = setup();
