@@ -428,3 +428,106 @@ fn a_band_patch_carries_its_strips_forces_along_their_normals() {
     }
     println!("largest difference {worst:e} of the wheel's force");
 }
+
+/// Where the flanging wheel's overlap has two humps (tread and flange root) joined by a saddle
+/// that still overlaps, the band takes the region as one Kik-Piotrowski patch (one δ, the
+/// root's), which leaves the shallower tread hump unloaded. Splitting the region at the saddle
+/// into two independent patches would load the tread hump with its own δ. The half-space
+/// reference (`contact::halfspace`, the elastic interaction of the whole overlap) decides: the
+/// root's pressure depresses the tread hump too, which carries 0-9 % of the force there.
+/// Measured (4 poses found by scanning |y| 5.9-7.5 mm, yaw ±20 mrad, 50-250 µm below the
+/// rigid pose: 10 of 990 poses have such a saddle): the model's total within -2.0..+4.4 % of
+/// the reference, two patches +14..+30 %. Asserted: within 8 % (Kik-Piotrowski's own bias in
+/// the band, +4..+14 % against the reference in contact_halfspace.rs, 8 % at the band's
+/// narrow root patches), and the split at least twice as far off.
+#[test]
+fn a_saddle_that_still_overlaps_keeps_one_patch_as_the_half_space_does() {
+    use fmu_wagons::contact::geometry::{Side, WheelStrips, WheelsetGeometry};
+    use fmu_wagons::contact::halfspace::{solve, HalfSpaceSettings};
+    use fmu_wagons::contact::hertz::ContactModulus;
+    use fmu_wagons::contact::kik_piotrowski::KikPiotrowski;
+    let s = setup();
+    let (_, w, r) = common::wagon_loaded_pose_settings();
+    let c = &s.settings;
+    let geometry = WheelsetGeometry::new(&w, &r, c.track, c.search).unwrap();
+    let strips = WheelStrips::new(&geometry, c.band.strips).unwrap();
+    let modulus =
+        ContactModulus::identical(c.material.young_modulus, c.material.poisson_ratio).unwrap();
+    let kp = KikPiotrowski::new(modulus, c.band.virtual_penetration).unwrap();
+    for (y, yaw, depth) in [
+        (6.05e-3, 0.02, 2.5e-4),
+        (6.1e-3, 0.02, 1.5e-4),
+        (6.1e-3, -0.02, 2.5e-4),
+        (6.2e-3, 0.01, 5e-5),
+    ] {
+        let pose = lowered(y, yaw, depth);
+        let out =
+            common::overlap_strips(&strips, &geometry, s.band.table(), Side::Left, &pose, 800);
+        let columns = common::StripColumns::new(&out);
+        let o = &columns.overlap;
+        // the deepest saddle: a local minimum of the overlap inside one region
+        let saddle = (1..o.len() - 1)
+            .filter(|&j| {
+                o[j] < o[j - 1] && o[j] <= o[j + 1] && out[j].index == out[j - 1].index + 1
+            })
+            .min_by(|&a, &b| o[a].total_cmp(&o[b]))
+            .unwrap_or_else(|| panic!("y {y} yaw {yaw}: no saddle (the scan's pose moved)"));
+        let hump = |r: std::ops::Range<usize>| o[r].iter().cloned().fold(0.0, f64::max);
+        let (tread, root) = (hump(0..saddle), hump(saddle..o.len()));
+        assert!(
+            o[saddle] > 0.0 && o[saddle] < 0.8 * tread.min(root),
+            "y {y} yaw {yaw}: saddle {} um, humps {} and {} um",
+            o[saddle] * 1e6,
+            tread * 1e6,
+            root * 1e6
+        );
+        let part = |r: std::ops::Range<usize>| {
+            let p = common::StripColumns {
+                centre: columns.centre[r.clone()].to_vec(),
+                width: columns.width[r.clone()].to_vec(),
+                overlap: columns.overlap[r.clone()].to_vec(),
+                curvature: columns.curvature[r.clone()].to_vec(),
+            };
+            let mut share = vec![0.0; r.len()];
+            kp.solve(&p.strips(), &mut share).unwrap().normal_force()
+        };
+        let split = part(0..saddle) + part(saddle..o.len());
+        let reference = solve(
+            modulus,
+            &columns.strips(),
+            &HalfSpaceSettings {
+                dx: 5e-5,
+                tolerance: 1e-9,
+                max_iterations: 5000,
+            },
+        )
+        .unwrap();
+        let d = s.band.evaluate(&pose, &rolling(), 0.0, f64::NAN).unwrap();
+        let wheel = &d.wheels[0];
+        let model: f64 = wheel.points[..wheel.count]
+            .iter()
+            .map(|p| p.normal_force)
+            .sum();
+        let (e_model, e_split) = (
+            model / reference.normal_force - 1.0,
+            split / reference.normal_force - 1.0,
+        );
+        println!(
+            "y {:.2} mm yaw {yaw} {:.0} um: humps {:.1} / {:.1} um, saddle {:.1} um; \
+             reference {:.1} kN, model {:+.1} %, two patches {:+.1} %",
+            y * 1e3,
+            depth * 1e6,
+            tread * 1e6,
+            root * 1e6,
+            o[saddle] * 1e6,
+            reference.normal_force / 1e3,
+            100.0 * e_model,
+            100.0 * e_split
+        );
+        assert!(e_model.abs() < 0.08, "y {y} yaw {yaw}: model {e_model}");
+        assert!(
+            e_split.abs() > 2.0 * e_model.abs(),
+            "y {y} yaw {yaw}: split {e_split}"
+        );
+    }
+}
