@@ -137,12 +137,12 @@ fn bench(c: &mut Criterion) {
     );
     let (start, end) = (s.band.handover_start, s.band.handover_end);
     for (label, lo, hi) in [
-        ("the flanging wheel on its strips, |y| 5.9-7 mm", end, 0.007),
         (
-            "the hand-over, both evaluations, |y| 5.6-5.9 mm",
-            start,
+            "the flanging wheel on its strips, |y| from the hand-over's end to 7 mm",
             end,
+            0.007,
         ),
+        ("the hand-over, both evaluations", start, end),
     ] {
         let cases: Vec<Case> = (0..VARIANTS)
             .map(|k| band_case(&band_model, k, lo, hi))

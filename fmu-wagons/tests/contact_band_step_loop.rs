@@ -1,7 +1,7 @@
 //! The flange band's contact in the model the step loop calls (`WheelsetContactModel`, the
 //! `[contact.band]` settings of tests/data/contact.toml, as the wagon's): the flanging wheel's
 //! normal contact is handed over from the table's Hertz points to its strips at the pose with
-//! Kik-Piotrowski between |y| = 5.6 and 5.9 mm, the two evaluations blended there. Checked:
+//! Kik-Piotrowski between |y| = 3.9 and 4.2 mm (the data's), the two evaluations blended there. Checked:
 //! off the hand-over the model is exactly one of the two; where it blends the two agree (so the
 //! blend changes little); through the blend the forces are continuous; and pushed into the
 //! flange at a fixed height and roll, where the table's points make a wall and a fall, the
@@ -99,10 +99,10 @@ fn off_the_handover_the_model_is_one_of_the_two() {
             }
         }
     }
-    assert!(on_table > 500 && on_strips > 100, "{on_table} {on_strips}");
+    assert!(on_table > 300 && on_strips > 100, "{on_table} {on_strips}");
 }
 
-/// Where the two are blended (|y| 5.6-5.9 mm, yaw +-20 mrad, the wheelset 100-200 um below the
+/// Where the two are blended (the data's |y| 3.9-4.2 mm, yaw +-20 mrad, the wheelset 100-200 um below the
 /// table's rigid pose) the strips' Q on the flanging wheel is within 10 % of the table's, and
 /// their Y within 6 % of that Q, so the blend moves the forces by no more than the two
 /// models' known errors: Kik-Piotrowski's normal force exceeds Hertz's by 2.5-4.9 % on a
@@ -149,8 +149,8 @@ fn where_the_handover_blends_the_table_and_the_strips_agree() {
     );
 }
 
-/// Through the hand-over along the loaded path (150 um below the rigid pose, 5.5 to 6.0 mm in
-/// 1 um steps, yaw 0 and 10 mrad) no step of the model's forces exceeds what the blend of two
+/// Through the hand-over along the loaded path (150 um below the rigid pose, from 0.1 mm before
+/// it to 0.1 mm beyond in 1 um steps, yaw 0 and 10 mrad) no step of the model's forces exceeds what the blend of two
 /// continuous evaluations allows: `m = a + w (b - a)` changes by at most `max(|da|, |db|) +
 /// |dw| |b - a|`, with `|dw| <= 1.5 dy / (end - start)` (the weight's steepest slope). A
 /// weight that jumped would exceed it; a jump of either evaluation itself would not (the
@@ -160,6 +160,8 @@ fn through_the_handover_the_forces_are_continuous() {
     let s = setup();
     let (start, end) = (s.settings.band.handover_start, s.settings.band.handover_end);
     let dw = 1.5 * 1e-6 / (end - start);
+    // 1 um steps over the hand-over and 0.1 mm either side
+    let steps = ((end - start + 2e-4) / 1e-6).round() as usize;
     let components = |l: &WheelsetLoads| {
         [
             l.force[1],
@@ -172,7 +174,7 @@ fn through_the_handover_the_forces_are_continuous() {
     let mut worst = 0.0f64;
     for yaw in [0.0, 0.01] {
         let at = |k: usize| {
-            let pose = lowered(0.0055 + 1e-6 * k as f64, yaw, 1.5e-4);
+            let pose = lowered(start - 1e-4 + 1e-6 * k as f64, yaw, 1.5e-4);
             (
                 components(&loads(&s.model, &pose)),
                 components(&loads(&s.table, &pose)),
@@ -180,7 +182,7 @@ fn through_the_handover_the_forces_are_continuous() {
             )
         };
         let mut last = at(0);
-        for k in 1..=500 {
+        for k in 1..=steps {
             let now = at(k);
             for i in 0..5 {
                 let step = (now.0[i] - last.0[i]).abs();
@@ -193,8 +195,8 @@ fn through_the_handover_the_forces_are_continuous() {
                 worst = worst.max(step / allowed.max(1e-9));
                 assert!(
                     step <= allowed * (1.0 + 1e-9) + 1e-6,
-                    "yaw {yaw} y {} um, component {i}: step {step} N, allowed {allowed} N",
-                    5500 + k
+                    "yaw {yaw} y {:.0} um, component {i}: step {step} N, allowed {allowed} N",
+                    (start - 1e-4) * 1e6 + k as f64
                 );
             }
             last = now;
@@ -530,4 +532,111 @@ fn a_saddle_that_still_overlaps_keeps_one_patch_as_the_half_space_does() {
             "y {y} yaw {yaw}: split {e_split}"
         );
     }
+}
+
+/// What the flanging wheel's normal forces lean on the rail: at a fixed vertical load (the
+/// normal forces' vertical sum Q_n = 170 kN, the loaded wheel's, the depth found by secant)
+/// the ratio Y_n / Q_n of their lateral and vertical sums, the model's against the half-space
+/// reference on the same strips (`contact::halfspace`: the overlap's elastic interaction,
+/// independent of both normal-contact models). At a fixed load the vehicle's dynamics sets, so
+/// this is what the contact adds to Y/Q. Poses from the tread's two-point zone (4.6-5.4 mm,
+/// where the root's point is born and the tread's dies) to the root (6.0 mm), yaw 0 and 10
+/// mrad. Measured with the table's points there: Y_n/Q_n +27 % at 5.2 mm and +13 % at 5.4 mm
+/// (its tread point unloads 0.2 mm early: one Hertz point on the root carries the wheel);
+/// with the strips -6..+6 %. Asserted: within 10 % (Kik-Piotrowski's own bias on these
+/// patches, +4..+14 % of N against the reference at a fixed approach, contact_halfspace.rs).
+#[test]
+fn at_a_fixed_load_the_normal_forces_lean_as_the_half_space_says() {
+    use fmu_wagons::contact::geometry::{Side, WheelStrips, WheelsetGeometry};
+    use fmu_wagons::contact::halfspace::{solve, HalfSpaceSettings};
+    use fmu_wagons::contact::hertz::ContactModulus;
+    let s = setup();
+    let (_, w, r) = common::wagon_loaded_pose_settings();
+    let c = &s.settings;
+    let geometry = WheelsetGeometry::new(&w, &r, c.track, c.search).unwrap();
+    let strips = WheelStrips::new(&geometry, c.band.strips).unwrap();
+    let modulus =
+        ContactModulus::identical(c.material.young_modulus, c.material.poisson_ratio).unwrap();
+    let load = 170e3;
+    let (start, end) = (c.band.handover_start, c.band.handover_end);
+    let mut worst = 0.0f64;
+    for yaw in [0.0, 0.01] {
+        for y in [4.6e-3, 5.0e-3, 5.2e-3, 5.4e-3, 6.0e-3] {
+            if (start..=end).contains(&y) {
+                continue; // the blend: its details are two evaluations'
+            }
+            // (Y_n, Q_n) of the left (flanging) wheel's normal forces at a depth below the
+            // rigid pose
+            let model = |depth: f64| {
+                let d = s
+                    .model
+                    .evaluate(&lowered(y, yaw, depth), &rolling(), 0.0, f64::NAN)
+                    .unwrap();
+                let wheel = &d.wheels[0];
+                wheel.points[..wheel.count]
+                    .iter()
+                    .fold((0.0, 0.0), |(l, v), p| {
+                        let (sd, cd) = p.contact_angle.sin_cos();
+                        (l + p.normal_force * sd, v + p.normal_force * cd)
+                    })
+            };
+            let reference = |depth: f64| {
+                let pose = lowered(y, yaw, depth);
+                let out = common::overlap_strips(
+                    &strips,
+                    &geometry,
+                    s.model.table(),
+                    Side::Left,
+                    &pose,
+                    800,
+                );
+                let columns = common::StripColumns::new(&out);
+                let h = solve(
+                    modulus,
+                    &columns.strips(),
+                    &HalfSpaceSettings {
+                        dx: 1e-4,
+                        tolerance: 1e-8,
+                        max_iterations: 5000,
+                    },
+                )
+                .unwrap();
+                out.iter().zip(h.line_load.iter().zip(&columns.width)).fold(
+                    (0.0, 0.0),
+                    |(l, v), (q, (f, w))| {
+                        let (sd, cd) = q.contact_angle.sin_cos();
+                        (l + f * w * sd, v + f * w * cd)
+                    },
+                )
+            };
+            // secant on the depth for Q_n = load; Y_n/Q_n at the last depth
+            let lean_at_load = |f: &dyn Fn(f64) -> (f64, f64)| {
+                let (mut d0, mut d1) = (1.2e-4, 1.6e-4);
+                let (mut q0, mut q1) = (f(d0).1, f(d1).1);
+                for _ in 0..6 {
+                    if (q1 - load).abs() < 1e-3 * load {
+                        break;
+                    }
+                    let d2 = d1 + (load - q1) * (d1 - d0) / (q1 - q0);
+                    (d0, q0) = (d1, q1);
+                    d1 = d2.clamp(2e-5, 4e-4);
+                    q1 = f(d1).1;
+                }
+                let (l, v) = f(d1);
+                assert!((v / load - 1.0).abs() < 0.01, "y {y} yaw {yaw}: Q_n {v} N");
+                l / v
+            };
+            let (m, h) = (lean_at_load(&model), lean_at_load(&reference));
+            let e = m / h - 1.0;
+            worst = worst.max(e.abs());
+            println!(
+                "y {:.1} mm yaw {:.0} mrad: Y_n/Q_n model {m:.3}, half-space {h:.3} ({:+.1} %)",
+                y * 1e3,
+                yaw * 1e3,
+                100.0 * e
+            );
+            assert!(e.abs() < 0.10, "y {y} yaw {yaw}: model {m}, half-space {h}");
+        }
+    }
+    println!("largest difference {:.1} %", 100.0 * worst);
 }

@@ -362,11 +362,13 @@ fn pressed_to_load(m: &WheelsetContactModel, y: f64, load: f64) -> WheelsetForce
 
 #[test]
 fn normal_forces_are_continuous_through_the_two_point_contact_under_constant_load() {
-    // The fixture's table (0.1 mm nodes, secondary points kept up to a 0.5 mm gap), yaw row only
+    // The fixture's table (0.1 mm nodes, secondary points kept up to a 0.5 mm gap), yaw row
+    // only, its points on both wheels (the table's continuity is what this measures; the flange
+    // band's strips from 4.2 mm are contact_band_step_loop.rs's)
     let mut s = settings();
     s.table.y_max = 0.008;
     s.table.yaw_nodes = 1;
-    let m = WheelsetContactModel::new(&s, &common::crate_dir()).unwrap();
+    let m = WheelsetContactModel::new(&common::table_only(s), &common::crate_dir()).unwrap();
     // a 32.5 t axle: 318.8 kN on the two wheels
     let load = 32.5e3 * 9.81;
     let mut prev: Option<WheelsetForces> = None;
