@@ -90,8 +90,8 @@ fn strip_sum(side: Side, p: WheelsetPose) -> WheelSum {
         ..Default::default()
     };
     for (q, f) in out.iter().zip(&share) {
-        sum.lateral += f * q.contact_angle.sin();
-        sum.vertical += f * q.contact_angle.cos();
+        sum.lateral += f * q.rail_normal[0];
+        sum.vertical += f * q.rail_normal[1];
         sum.total += f;
     }
     sum

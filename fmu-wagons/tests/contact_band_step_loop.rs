@@ -409,8 +409,8 @@ fn a_band_patch_carries_its_strips_forces_along_their_normals() {
             kp.solve(&columns.strips(), &mut share).unwrap();
             let (mut lat, mut ver) = (0.0, 0.0);
             for (q, f) in out.iter().zip(&share) {
-                lat += f * q.contact_angle.sin();
-                ver += f * q.contact_angle.cos();
+                lat += f * q.rail_normal[0];
+                ver += f * q.rail_normal[1];
             }
             let d = s.band.evaluate(&pose, &rolling(), 0.0, f64::NAN).unwrap();
             let wheel = &d.wheels[0];
@@ -604,7 +604,7 @@ fn at_a_fixed_load_the_normal_forces_lean_as_the_half_space_says() {
                 out.iter().zip(h.line_load.iter().zip(&columns.width)).fold(
                     (0.0, 0.0),
                     |(l, v), (q, (f, w))| {
-                        let (sd, cd) = q.contact_angle.sin_cos();
+                        let [sd, cd] = q.rail_normal;
                         (l + f * w * sd, v + f * w * cd)
                     },
                 )

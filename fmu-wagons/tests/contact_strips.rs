@@ -144,7 +144,7 @@ fn each_strip_is_the_exact_gap_at_the_pose() {
             worst = worst.max((p.gap - exact).abs());
             checked += 1;
             assert!(
-                (p.overlap + p.gap * p.contact_angle.cos()).abs() < 1e-15,
+                (p.overlap + p.gap * p.contact_angle().cos()).abs() < 1e-15,
                 "overlap is -gap cos(delta)"
             );
         }
@@ -193,7 +193,7 @@ fn the_strips_are_the_reference_evaluation_to_rounding() {
             )
         );
         worst_gap = worst_gap.max((a.gap - b.gap).abs().max((a.overlap - b.overlap).abs()));
-        worst_angle = worst_angle.max((a.contact_angle - b.contact_angle).abs());
+        worst_angle = worst_angle.max((a.contact_angle() - b.contact_angle()).abs());
         worst_lead = worst_lead.max((a.lead_angle - b.lead_angle).abs());
         for i in 0..3 {
             worst_rho = worst_rho.max((a.rho[i] - b.rho[i]).abs());

@@ -976,7 +976,7 @@ impl WheelsetContactModel {
             // staying at the centroid on the surface
             let (mut lateral, mut vertical) = (0.0, 0.0);
             for (q, f) in strips[range.clone()].iter().zip(&share[range.clone()]) {
-                let (sd, cd) = q.contact_angle.sin_cos();
+                let [sd, cd] = q.rail_normal;
                 lateral += f * sd;
                 vertical += f * cd;
             }

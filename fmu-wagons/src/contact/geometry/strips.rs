@@ -169,9 +169,11 @@ pub struct StripAtPose {
     /// `contact_band_forces.rs`, flank strips overlapping by more than 10 um off by up to 16 um,
     /// 7.5 %).
     pub overlap: f64,
-    /// Contact angle of the rail under the strip, track frame (rad; positive when the normal on
-    /// the wheel points toward the track centre).
-    pub contact_angle: f64,
+    /// The rail's unit normal under the strip in the track's cross-section, `(sin delta, cos
+    /// delta)` of its contact angle delta ([`Self::contact_angle`]): the direction of the
+    /// strip's normal force, from the rail's slope without an angle (the step loop sums forces
+    /// along it strip by strip).
+    pub rail_normal: [f64; 2],
     /// Rolling radius of the wheel at the strip (m).
     pub rolling_radius: f64,
     /// Relative curvature along the rolling direction, `A = cos(delta_w) / (2 r)` (1/m), the
@@ -186,6 +188,14 @@ pub struct StripAtPose {
     pub rho: [f64; 3],
     /// Circle angle of the point ahead of the wheel's lowest point (rad, the lead).
     pub lead_angle: f64,
+}
+
+impl StripAtPose {
+    /// Contact angle of the rail under the strip, track frame (rad; positive when the normal on
+    /// the wheel points toward the track centre).
+    pub fn contact_angle(&self) -> f64 {
+        self.rail_normal[0].atan2(self.rail_normal[1])
+    }
 }
 
 /// Why [`WheelStrips::overlap_regions`] has no result.
@@ -587,15 +597,17 @@ impl WheelStrips {
         angle: f64,
     ) -> StripAtPose {
         let gap = gap + z;
+        // cos(atan(-dv)) = 1 / h
+        let h = (1.0 + dv * dv).sqrt();
+        let cos = 1.0 / h;
         StripAtPose {
             index: k,
             arc: self.arc[k],
             s_wheel: self.s_wheel[k],
             width: self.settings.width,
             gap,
-            // cos(atan(-dv))
-            overlap: -gap / (1.0 + dv * dv).sqrt(),
-            contact_angle: (-dv).atan(),
+            overlap: -gap / h,
+            rail_normal: [-dv * cos, cos],
             rolling_radius: self.radius[k],
             rolling_curvature: self.rolling_curvature[k],
             rho: [p[0], p[1] - pose.y, p[2]],
@@ -632,7 +644,7 @@ impl WheelStrips {
             width: self.settings.width,
             gap,
             overlap: -gap * delta.cos(),
-            contact_angle: delta,
+            rail_normal: [delta.sin(), delta.cos()],
             rolling_radius: self.radius[k],
             rolling_curvature: self.rolling_curvature[k],
             rho: [g.p[0], g.p[1] - pose.y, g.p[2]],
