@@ -101,7 +101,8 @@ pub struct ContactSettings {
 /// wheel's normal contact is taken from its strips' gaps at the pose
 /// ([`WheelStrips::overlap_regions`]) with Kik & Piotrowski's model on them
 /// ([`KikPiotrowski`]), in place of the table's Hertz points (whose linearised approach makes a
-/// wall and a fall in the root-to-flank band, |y| 6.1-6.3 mm on S1002 / UIC60). Between
+/// wall and a fall in the root-to-flank band, |y| 6.1-6.3 mm on S1002 / UIC60, and unloads the
+/// tread point early in the two-point zone before it, 4.6-5.5 mm). Between
 /// `handover_start` and `handover_end` the wheelset's forces are blended from the two
 /// evaluations with a C1 weight, so the force field stays continuous.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
