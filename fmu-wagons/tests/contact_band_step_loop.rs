@@ -109,9 +109,9 @@ fn off_the_handover_the_model_is_one_of_the_two() {
 /// Hertzian gap by its construction (contact_kik_piotrowski.rs), and on the wide, nearly
 /// conformal overlaps of a deep approach the table's Hertz falls short of the half-space
 /// solution by up to 35 % where Kik-Piotrowski is within 13 % (contact_halfspace.rs).
-/// Measured: Q at most +6.9 % (the patch force as its strips' resultant; +8.2 % when it was
-/// taken along the centroid's rail normal), Y within 4.4 % of Q; mirror-symmetric to the last
-/// digit printed.
+/// Measured at the data's hand-over (3.9-4.2 mm): Q at most +8.65 %, Y within 4.4 % of Q
+/// (at the first hand-over, 5.6-5.9 mm: +6.9 % and 4.4 %); mirror-symmetric to the last digit
+/// printed.
 #[test]
 fn where_the_handover_blends_the_table_and_the_strips_agree() {
     let s = setup();
@@ -639,4 +639,59 @@ fn at_a_fixed_load_the_normal_forces_lean_as_the_half_space_says() {
         }
     }
     println!("largest difference {:.1} %", 100.0 * worst);
+}
+
+/// Through the tread's two-point zone on the strips (|y| 4.6-5.2 mm, yaw 0, along the loaded
+/// path 50 and 150 um below the rigid pose, and at the fixed height and roll of the 4.86 mm
+/// pose lowered 150 um) no 1 um step changes the flanging wheel's normal force by more than
+/// 2 % (the contact's own stiffness: N ~ delta^1.5 moves by 1.5 dy tan(delta_c) / delta0 per
+/// step, under 0.5 % here at contact angles below 30 deg and delta0 >= 50 um; 2 % leaves room).
+/// Fails today (the review's finding): where the tread hump and the root hump of one overlap
+/// region swap which is the higher, Kik-Piotrowski's one condition (delta and s0 at the
+/// region's largest overlap) jumps 10 mm along the profile and N jumps by 16-57 % in one step
+/// (4.85-4.99 mm). The fix: a condition continuous in the humps' heights (a C1 blend of the
+/// solutions at the two highest maxima, weighted by their height difference and the smaller
+/// one's prominence).
+#[test]
+#[ignore = "fails today by 16-57 % at 4.85-4.99 mm: Kik-Piotrowski's condition jumps where two \
+            humps of one region swap; to be mended first next (see the doc comment)"]
+fn through_the_two_point_zone_the_strips_normal_force_is_continuous() {
+    let s = setup();
+    let fixed = lowered(4.86e-3, 0.0, 1.5e-4);
+    let mut worst = (0.0f64, 0.0f64, "");
+    for (label, depth) in [
+        ("loaded path 50 um", Some(5e-5)),
+        ("loaded path 150 um", Some(1.5e-4)),
+        ("fixed z, roll", None),
+    ] {
+        let normal = |k: usize| {
+            let y = 4.6e-3 + 1e-6 * k as f64;
+            let pose = match depth {
+                Some(d) => lowered(y, 0.0, d),
+                None => WheelsetPose { y, ..fixed },
+            };
+            let d = s.model.evaluate(&pose, &rolling(), 0.0, f64::NAN).unwrap();
+            let w = &d.wheels[0];
+            w.points[..w.count]
+                .iter()
+                .map(|p| p.normal_force)
+                .sum::<f64>()
+        };
+        let mut last = normal(0);
+        for k in 1..=600 {
+            let now = normal(k);
+            let rel = (now - last).abs() / last.max(1.0);
+            if rel > worst.0 {
+                worst = (rel, 4.6 + 1e-3 * k as f64, label);
+            }
+            last = now;
+        }
+    }
+    println!(
+        "largest 1 um step of N: {:.2} % at {:.3} mm ({})",
+        100.0 * worst.0,
+        worst.1,
+        worst.2
+    );
+    assert!(worst.0 < 0.02, "{worst:?}");
 }

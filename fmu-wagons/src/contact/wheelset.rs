@@ -853,9 +853,10 @@ impl WheelsetContactModel {
 
     /// The `side` wheel's Kik-Piotrowski patches at `pose`, its strips' overlap regions seeded
     /// by the table's points `seeds` there. Each patch becomes a contact point at its
-    /// force-weighted centroid (the strips' point, contact angle and radius interpolated there,
-    /// so it moves continuously), with the patch's equivalent ellipse and its elastic normal
-    /// force (`kinematics.normal_force`; the caller adds the damping). No allocation: the
+    /// force-weighted centroid (the strips' point and radius interpolated there, so it moves
+    /// continuously), its normal force and contact angle the resultant of its strips' forces
+    /// along their rail normals, with the patch's equivalent ellipse (`kinematics.normal_force`
+    /// elastic; the caller adds the damping). No allocation: the
     /// strips live in `scratch`, or without one in buffers of [`MAX_BAND_STRIPS`] on the stack
     /// ([`Self::band_wheel_on_stack`]).
     #[inline(never)]
@@ -1090,7 +1091,7 @@ impl Default for BandScratch {
 struct BandPatch {
     /// At the patch's centroid, with its equivalent ellipse and elastic normal force.
     kinematics: ContactPointKinematics,
-    /// Track-frame contact angle at the centroid, rad.
+    /// Track-frame contact angle of the patch's resultant normal force, rad.
     contact_angle: f64,
     /// The patch's penetration (deepest overlap), m.
     penetration: f64,
