@@ -12,6 +12,9 @@ mod common;
 use std::sync::OnceLock;
 
 use fmu_wagons::contact::creep::WheelsetMotion;
+use fmu_wagons::contact::geometry::{Side, WheelStrips, WheelsetGeometry};
+use fmu_wagons::contact::hertz::ContactModulus;
+use fmu_wagons::contact::kik_piotrowski::KikPiotrowski;
 use fmu_wagons::contact::wheelset::{
     BandScratch, ContactSettings, WheelsetContactModel, WheelsetLoads, WheelsetPose,
 };
@@ -68,6 +71,31 @@ fn flanging(y: f64) -> usize {
 
 fn lowered(y: f64, yaw: f64, depth: f64) -> WheelsetPose {
     common::lowered(setup().model.table(), y, yaw, depth)
+}
+
+/// The data's wheelset geometry, its band strips, contact modulus and Kik-Piotrowski model,
+/// for the tests that solve the strips directly.
+struct StripParts {
+    geometry: WheelsetGeometry,
+    strips: WheelStrips,
+    modulus: ContactModulus,
+    kp: KikPiotrowski,
+}
+
+fn strip_parts() -> StripParts {
+    let (_, w, r) = common::wagon_loaded_pose_settings();
+    let c = &setup().settings;
+    let geometry = WheelsetGeometry::new(&w, &r, c.track, c.search).unwrap();
+    let strips = WheelStrips::new(&geometry, c.band.strips).unwrap();
+    let modulus =
+        ContactModulus::identical(c.material.young_modulus, c.material.poisson_ratio).unwrap();
+    let kp = KikPiotrowski::new(modulus, c.band.virtual_penetration).unwrap();
+    StripParts {
+        geometry,
+        strips,
+        modulus,
+        kp,
+    }
 }
 
 const YAWS: [f64; 5] = [-0.02, -0.01, 0.0, 0.01, 0.02];
@@ -386,17 +414,13 @@ fn bad_band_settings_are_named() {
 /// angle (the flange patches of 6.2-6.6 mm run over tens of degrees).
 #[test]
 fn a_band_patch_carries_its_strips_forces_along_their_normals() {
-    use fmu_wagons::contact::geometry::{Side, WheelStrips, WheelsetGeometry};
-    use fmu_wagons::contact::hertz::ContactModulus;
-    use fmu_wagons::contact::kik_piotrowski::KikPiotrowski;
     let s = setup();
-    let (_, w, r) = common::wagon_loaded_pose_settings();
-    let c = &s.settings;
-    let geometry = WheelsetGeometry::new(&w, &r, c.track, c.search).unwrap();
-    let strips = WheelStrips::new(&geometry, c.band.strips).unwrap();
-    let modulus =
-        ContactModulus::identical(c.material.young_modulus, c.material.poisson_ratio).unwrap();
-    let kp = KikPiotrowski::new(modulus, c.band.virtual_penetration).unwrap();
+    let StripParts {
+        geometry,
+        strips,
+        kp,
+        ..
+    } = strip_parts();
     let mut worst = 0.0f64;
     for yaw in [-0.01, 0.0, 0.01] {
         for k in 0..=8 {
@@ -444,18 +468,14 @@ fn a_band_patch_carries_its_strips_forces_along_their_normals() {
 /// narrow root patches), and the split at least twice as far off.
 #[test]
 fn a_saddle_that_still_overlaps_keeps_one_patch_as_the_half_space_does() {
-    use fmu_wagons::contact::geometry::{Side, WheelStrips, WheelsetGeometry};
     use fmu_wagons::contact::halfspace::{solve, HalfSpaceSettings};
-    use fmu_wagons::contact::hertz::ContactModulus;
-    use fmu_wagons::contact::kik_piotrowski::KikPiotrowski;
     let s = setup();
-    let (_, w, r) = common::wagon_loaded_pose_settings();
-    let c = &s.settings;
-    let geometry = WheelsetGeometry::new(&w, &r, c.track, c.search).unwrap();
-    let strips = WheelStrips::new(&geometry, c.band.strips).unwrap();
-    let modulus =
-        ContactModulus::identical(c.material.young_modulus, c.material.poisson_ratio).unwrap();
-    let kp = KikPiotrowski::new(modulus, c.band.virtual_penetration).unwrap();
+    let StripParts {
+        geometry,
+        strips,
+        modulus,
+        kp,
+    } = strip_parts();
     for (y, yaw, depth) in [
         (6.05e-3, 0.02, 2.5e-4),
         (6.1e-3, 0.02, 1.5e-4),
@@ -547,16 +567,15 @@ fn a_saddle_that_still_overlaps_keeps_one_patch_as_the_half_space_does() {
 /// patches, +4..+14 % of N against the reference at a fixed approach, contact_halfspace.rs).
 #[test]
 fn at_a_fixed_load_the_normal_forces_lean_as_the_half_space_says() {
-    use fmu_wagons::contact::geometry::{Side, WheelStrips, WheelsetGeometry};
     use fmu_wagons::contact::halfspace::{solve, HalfSpaceSettings};
-    use fmu_wagons::contact::hertz::ContactModulus;
     let s = setup();
-    let (_, w, r) = common::wagon_loaded_pose_settings();
     let c = &s.settings;
-    let geometry = WheelsetGeometry::new(&w, &r, c.track, c.search).unwrap();
-    let strips = WheelStrips::new(&geometry, c.band.strips).unwrap();
-    let modulus =
-        ContactModulus::identical(c.material.young_modulus, c.material.poisson_ratio).unwrap();
+    let StripParts {
+        geometry,
+        strips,
+        modulus,
+        ..
+    } = strip_parts();
     let load = 170e3;
     let (start, end) = (c.band.handover_start, c.band.handover_end);
     let mut worst = 0.0f64;
