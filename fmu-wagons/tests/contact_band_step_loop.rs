@@ -660,20 +660,61 @@ fn at_a_fixed_load_the_normal_forces_lean_as_the_half_space_says() {
     println!("largest difference {:.1} %", 100.0 * worst);
 }
 
+/// Where one overlap region's tread and root humps swap which is the higher (|y| 4.80-4.95 mm
+/// on S1002/UIC60, yaw 0 and 10 mrad, along the loaded path 50 and 150 um below the rigid pose)
+/// no 1 um step changes the flanging wheel's normal force by more than 2 % (as below). Failed
+/// before the hump blend of `KikPiotrowski` (56.4 % at 4.849 mm: the condition moved 10 mm
+/// along the profile at once).
+#[test]
+fn where_two_humps_swap_the_strips_normal_force_is_continuous() {
+    let s = setup();
+    let mut worst = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for yaw in [0.0, 0.01] {
+        for depth in [5e-5, 1.5e-4] {
+            let normal = |k: usize| {
+                let pose = lowered(4.8e-3 + 1e-6 * k as f64, yaw, depth);
+                let d = s.model.evaluate(&pose, &rolling(), 0.0, f64::NAN).unwrap();
+                let w = &d.wheels[0];
+                w.points[..w.count]
+                    .iter()
+                    .map(|p| p.normal_force)
+                    .sum::<f64>()
+            };
+            let mut last = normal(0);
+            for k in 1..=150 {
+                let now = normal(k);
+                let rel = (now - last).abs() / last.max(1.0);
+                if rel > worst.0 {
+                    worst = (rel, 4.8 + 1e-3 * k as f64, yaw, depth);
+                }
+                last = now;
+            }
+        }
+    }
+    println!(
+        "largest 1 um step of N: {:.2} % at {:.3} mm (yaw {}, {:.0} um)",
+        100.0 * worst.0,
+        worst.1,
+        worst.2,
+        worst.3 * 1e6
+    );
+    assert!(worst.0 < 0.02, "{worst:?}");
+}
+
 /// Through the tread's two-point zone on the strips (|y| 4.6-5.2 mm, yaw 0, along the loaded
 /// path 50 and 150 um below the rigid pose, and at the fixed height and roll of the 4.86 mm
 /// pose lowered 150 um) no 1 um step changes the flanging wheel's normal force by more than
 /// 2 % (the contact's own stiffness: N ~ delta^1.5 moves by 1.5 dy tan(delta_c) / delta0 per
 /// step, under 0.5 % here at contact angles below 30 deg and delta0 >= 50 um; 2 % leaves room).
-/// Fails today (the review's finding): where the tread hump and the root hump of one overlap
-/// region swap which is the higher, Kik-Piotrowski's one condition (delta and s0 at the
-/// region's largest overlap) jumps 10 mm along the profile and N jumps by 16-57 % in one step
-/// (4.85-4.99 mm). The fix: a condition continuous in the humps' heights (a C1 blend of the
-/// solutions at the two highest maxima, weighted by their height difference and the smaller
-/// one's prominence).
+/// Fails today: where the saddle between the tread and root humps crosses zero and one region
+/// splits into two, the two are solved independently (each as if alone) and N jumps by 45 %
+/// (4.972 mm, 50 um: 22.0 -> 31.9 kN), the merged side the right one (the half-space test
+/// above: two independent patches +14..+30 %). The hump swap inside one region, which jumped
+/// 56 % here, is mended (the test above). The fix: regions that nearly touch solved as one, or
+/// a blend over the saddle's depth.
 #[test]
-#[ignore = "fails today by 16-57 % at 4.85-4.99 mm: Kik-Piotrowski's condition jumps where two \
-            humps of one region swap; to be mended first next (see the doc comment)"]
+#[ignore = "fails today by 45 % at 4.972 mm: where a region splits into two the two are solved \
+            independently; to be mended first next (see the doc comment)"]
 fn through_the_two_point_zone_the_strips_normal_force_is_continuous() {
     let s = setup();
     let fixed = lowered(4.86e-3, 0.0, 1.5e-4);

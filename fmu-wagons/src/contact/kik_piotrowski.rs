@@ -53,6 +53,12 @@
 //!   changes sign: the jump in N is measured in the tests and in docs/contact-forces.md). If the
 //!   parabola, on an overlap kinked at the strip scale, extrapolates so far that no strip would
 //!   carry contact, `δ_R = o_j`, `s0 = s_j` instead.
+//! - **Two humps in one region.** Where a region's second-highest hump comes within
+//!   [`HUMP_BLEND`] (20 %) of the highest's overlap, the solutions with the condition at either
+//!   are blended (weight of the lower `(1 - S(d/h)) S(p/h) / 2`, `d` their height difference,
+//!   `p` the lower one's prominence above the saddle between them, `h = HUMP_BLEND δ`, `S` the
+//!   smoothstep): otherwise the condition jumps across the saddle where the humps swap (the
+//!   S1002 tread and root at 4.85 mm: N by 56 % in 1 µm of wheelset shift; now at most 1.1 %).
 //! - **Strips.** Within a strip `x_j` is constant (from the strip centre's `g_j`); the strip's
 //!   force and its 1/r integral are exact for that piecewise-constant half-length. A strip's
 //!   share tends to zero with `g_j`, so N is continuous as a patch edge crosses a strip centre.
@@ -77,6 +83,11 @@ pub const PAPER_VIRTUAL_PENETRATION: f64 = 0.55;
 
 /// Most patches (connected overlap regions) one [`KikPiotrowski::solve`] returns.
 pub const MAX_PATCHES: usize = 4;
+
+/// Where a region's second-highest hump comes within this fraction of the highest's overlap,
+/// the patch blends the conditions at both (`KikPiotrowski::solve`; a numerical setting of the
+/// model, not of the data: the width of the blend in hump height).
+pub const HUMP_BLEND: f64 = 0.2;
 
 /// Errors of the Kik-Piotrowski solution; each names the offending input.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -480,7 +491,7 @@ impl KikPiotrowski {
                 j += 1;
             }
             if count < MAX_PATCHES {
-                patches.items[count] = self.patch(strips, start, j, peak, force_share);
+                patches.items[count] = self.region_patch(strips, start, j, peak, force_share);
             }
             count += 1;
         }
@@ -495,8 +506,15 @@ impl KikPiotrowski {
         Ok(patches)
     }
 
-    /// The patch of the overlap region `start..end` whose largest overlap is at strip `peak`.
-    fn patch(
+    /// The patch of the overlap region `start..end` whose largest overlap is at strip `peak`,
+    /// continuous where the region has two humps of nearly equal height: the condition is
+    /// imposed at one point, the highest hump's, and where a second hump rises past it that
+    /// point would move across the saddle at once (N jumped by up to 57 % in 1 um of wheelset
+    /// shift). Where the second-highest hump (a local maximum with prominence `p` above the
+    /// saddle between them) is within `HUMP_BLEND` of the highest's overlap, the two
+    /// solutions are blended: the second's weight `w2 = (1 - S(d / h)) S(p / h) / 2`, `d` the
+    /// height difference, `h = HUMP_BLEND δ`, `S` the smoothstep; equal humps half each.
+    fn region_patch(
         &self,
         strips: &Strips,
         start: usize,
@@ -504,18 +522,91 @@ impl KikPiotrowski {
         peak: usize,
         force_share: &mut [f64],
     ) -> KpPatch {
+        let o = strips.overlap;
+        let top = o[peak];
+        let h = HUMP_BLEND * top;
+        // the second-highest hump and its prominence above the saddle toward `peak`
+        let mut second: Option<(usize, f64)> = None;
+        for k in start + 1..end.saturating_sub(1) {
+            if k == peak || !(o[k] > o[k - 1] && o[k] >= o[k + 1]) || top - o[k] >= h {
+                continue;
+            }
+            let between = if k < peak { k..peak } else { peak..k + 1 };
+            let saddle = o[between].iter().cloned().fold(f64::INFINITY, f64::min);
+            let prominence = o[k] - saddle;
+            if prominence > 0.0 && second.is_none_or(|(q, _)| o[k] > o[q]) {
+                second = Some((k, prominence));
+            }
+        }
+        let smooth = |t: f64| {
+            let t = t.clamp(0.0, 1.0);
+            t * t * (3.0 - 2.0 * t)
+        };
+        let w2 = second.map_or(0.0, |(k, p)| {
+            0.5 * (1.0 - smooth((top - o[k]) / h)) * smooth(p / h)
+        });
+        let Some((k, _)) = second.filter(|_| w2 > 0.0) else {
+            return self.patch(strips, start, end, peak, force_share, None);
+        };
+        force_share[start..end].iter_mut().for_each(|f| *f = 0.0);
+        let w1 = 1.0 - w2;
+        let a = self.patch(strips, start, end, peak, force_share, Some(w1));
+        let b = self.patch(strips, start, end, k, force_share, Some(w2));
+        let mix = |x: f64, y: f64| w1 * x + w2 * y;
+        let normal_force = mix(a.normal_force, b.normal_force);
+        let area = mix(a.area, b.area);
+        let ellipse_a = mix(a.ellipse.a, b.ellipse.a);
+        KpPatch {
+            normal_force,
+            penetration: mix(a.penetration, b.penetration),
+            peak: mix(a.peak, b.peak),
+            pressure_coefficient: mix(a.pressure_coefficient, b.pressure_coefficient),
+            max_pressure: mix(a.max_pressure, b.max_pressure),
+            area,
+            centroid: if normal_force > 0.0 {
+                (w1 * a.normal_force * a.centroid + w2 * b.normal_force * b.centroid) / normal_force
+            } else {
+                a.centroid
+            },
+            ellipse: EquivalentEllipse {
+                a: ellipse_a,
+                b: area / (PI * ellipse_a),
+            },
+            region_start: start,
+            region_end: end,
+            contact_start: a.contact_start.min(b.contact_start),
+            contact_end: a.contact_end.max(b.contact_end),
+        }
+    }
+
+    /// The patch of the overlap region `start..end` whose largest overlap is at strip `peak`.
+    ///
+    /// `added`: `None` writes the strips' shares into `force_share` (the region's slice
+    /// overwritten); `Some(w)` adds `w` times them to what is there (a blend of two conditions).
+    fn patch(
+        &self,
+        strips: &Strips,
+        start: usize,
+        end: usize,
+        peak: usize,
+        force_share: &mut [f64],
+        added: Option<f64>,
+    ) -> KpPatch {
+        let write = added.is_none();
         let (mut delta, mut s0) = parabola_peak(strips.centre, strips.overlap, peak);
-        let mut sums = self.sums(strips, start, end, delta, s0, force_share);
+        let mut sums = self.sums(strips, start, end, delta, s0, force_share, write);
         if sums.force_weight == 0.0 {
             // The parabola extrapolated beyond every strip's reach (an overlap kinked at the
             // strip scale): fall back to the largest strip value.
             delta = strips.overlap[peak];
             s0 = strips.centre[peak];
-            sums = self.sums(strips, start, end, delta, s0, force_share);
+            sums = self.sums(strips, start, end, delta, s0, force_share, write);
         }
         if sums.influence <= 0.0 {
             // Every contact strip's g/A underflowed (an overlap below ~1e-300 m): no force.
-            force_share[start..end].iter_mut().for_each(|f| *f = 0.0);
+            if write {
+                force_share[start..end].iter_mut().for_each(|f| *f = 0.0);
+            }
             return KpPatch {
                 penetration: delta,
                 peak: s0,
@@ -528,8 +619,28 @@ impl KikPiotrowski {
         }
         let c = PI * self.e_star * delta / sums.influence;
         let share = 0.5 * PI * c;
-        for f in &mut force_share[sums.contact_start..sums.contact_end] {
-            *f *= share;
+        match added {
+            None => {
+                for f in &mut force_share[sums.contact_start..sums.contact_end] {
+                    *f *= share;
+                }
+            }
+            Some(weight) => {
+                let floor = (1.0 - self.virtual_penetration) * delta;
+                let scale = share * weight;
+                let range = sums.contact_start..sums.contact_end;
+                let rows = strips.overlap[range.clone()]
+                    .iter()
+                    .zip(&strips.rolling_curvature[range.clone()])
+                    .zip(&strips.width[range.clone()])
+                    .zip(&mut force_share[range]);
+                for (((&o, &a), &w), f) in rows {
+                    let g = o - floor;
+                    if g > 0.0 {
+                        *f += g / a * w * scale;
+                    }
+                }
+            }
         }
         let x_peak = (self.virtual_penetration * delta
             / curvature_at(strips.centre, strips.rolling_curvature, peak, s0))
@@ -556,6 +667,7 @@ impl KikPiotrowski {
 
     /// Contact strips of the region at penetration `delta` with its peak at `s0`; writes
     /// `x_j² w_j` into `force_share` (scaled to forces by the caller).
+    #[allow(clippy::too_many_arguments)]
     fn sums(
         &self,
         strips: &Strips,
@@ -564,6 +676,7 @@ impl KikPiotrowski {
         delta: f64,
         s0: f64,
         force_share: &mut [f64],
+        write: bool,
     ) -> PatchSums {
         let floor = (1.0 - self.virtual_penetration) * delta;
         let mut sums = PatchSums {
@@ -579,7 +692,9 @@ impl KikPiotrowski {
             .zip(&mut force_share[start..end]);
         for (j, ((((&s, &w), &o), &a), share)) in (start..end).zip(rows) {
             let g = o - floor;
-            *share = 0.0;
+            if write {
+                *share = 0.0;
+            }
             if g <= 0.0 {
                 continue;
             }
@@ -595,7 +710,9 @@ impl KikPiotrowski {
             let eta_b = (rel + 0.5 * w) * inv;
             sums.influence += x2 * (self.phi.eval(eta_b) - self.phi.eval(eta_a));
             let fw = x2 * w;
-            *share = fw;
+            if write {
+                *share = fw;
+            }
             sums.force_weight += fw;
             sums.moment += fw * s;
             sums.area += 2.0 * x * w;
