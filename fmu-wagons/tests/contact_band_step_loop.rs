@@ -98,6 +98,28 @@ fn strip_parts() -> StripParts {
     }
 }
 
+/// The left wheel's normal force (N, the sum over its points) of `model` at `pose`, rolling.
+fn left_normal_force(model: &WheelsetContactModel, pose: &WheelsetPose) -> f64 {
+    let d = model.evaluate(pose, &rolling(), 0.0, f64::NAN).unwrap();
+    let w = &d.wheels[0];
+    w.points[..w.count].iter().map(|p| p.normal_force).sum()
+}
+
+/// The largest relative change `|f(k) - f(k-1)| / max(f(k-1), 1)` over `k = 1..=n`, and its k.
+fn largest_relative_step(n: usize, f: impl Fn(usize) -> f64) -> (f64, usize) {
+    let mut last = f(0);
+    let mut worst = (0.0f64, 0);
+    for k in 1..=n {
+        let now = f(k);
+        let rel = (now - last).abs() / last.max(1.0);
+        if rel > worst.0 {
+            worst = (rel, k);
+        }
+        last = now;
+    }
+    worst
+}
+
 const YAWS: [f64; 5] = [-0.02, -0.01, 0.0, 0.01, 0.02];
 
 /// Up to `handover_start` the model is the table's, bit for bit; from `handover_end` the
@@ -671,23 +693,11 @@ fn where_two_humps_swap_the_strips_normal_force_is_continuous() {
     let mut worst = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     for yaw in [0.0, 0.01] {
         for depth in [5e-5, 1.5e-4] {
-            let normal = |k: usize| {
-                let pose = lowered(4.8e-3 + 1e-6 * k as f64, yaw, depth);
-                let d = s.model.evaluate(&pose, &rolling(), 0.0, f64::NAN).unwrap();
-                let w = &d.wheels[0];
-                w.points[..w.count]
-                    .iter()
-                    .map(|p| p.normal_force)
-                    .sum::<f64>()
-            };
-            let mut last = normal(0);
-            for k in 1..=150 {
-                let now = normal(k);
-                let rel = (now - last).abs() / last.max(1.0);
-                if rel > worst.0 {
-                    worst = (rel, 4.8 + 1e-3 * k as f64, yaw, depth);
-                }
-                last = now;
+            let (rel, k) = largest_relative_step(150, |k| {
+                left_normal_force(&s.model, &lowered(4.8e-3 + 1e-6 * k as f64, yaw, depth))
+            });
+            if rel > worst.0 {
+                worst = (rel, 4.8 + 1e-3 * k as f64, yaw, depth);
             }
         }
     }
@@ -730,21 +740,11 @@ fn through_the_two_point_zone_the_strips_normal_force_is_continuous() {
                 Some(d) => lowered(y, 0.0, d),
                 None => WheelsetPose { y, ..fixed },
             };
-            let d = s.model.evaluate(&pose, &rolling(), 0.0, f64::NAN).unwrap();
-            let w = &d.wheels[0];
-            w.points[..w.count]
-                .iter()
-                .map(|p| p.normal_force)
-                .sum::<f64>()
+            left_normal_force(&s.model, &pose)
         };
-        let mut last = normal(0);
-        for k in 1..=600 {
-            let now = normal(k);
-            let rel = (now - last).abs() / last.max(1.0);
-            if rel > worst.0 {
-                worst = (rel, 4.6 + 1e-3 * k as f64, label);
-            }
-            last = now;
+        let (rel, k) = largest_relative_step(600, normal);
+        if rel > worst.0 {
+            worst = (rel, 4.6 + 1e-3 * k as f64, label);
         }
     }
     println!(
