@@ -526,12 +526,7 @@ fn a_saddle_that_still_overlaps_keeps_one_patch_as_the_half_space_does() {
             root * 1e6
         );
         let part = |r: std::ops::Range<usize>| {
-            let p = common::StripColumns {
-                centre: columns.centre[r.clone()].to_vec(),
-                width: columns.width[r.clone()].to_vec(),
-                overlap: columns.overlap[r.clone()].to_vec(),
-                curvature: columns.curvature[r.clone()].to_vec(),
-            };
+            let p = columns.part(r.clone());
             let mut share = vec![0.0; r.len()];
             kp.solve(&p.strips(), &mut share).unwrap().normal_force()
         };
@@ -716,15 +711,13 @@ fn where_two_humps_swap_the_strips_normal_force_is_continuous() {
 /// pose lowered 150 um) no 1 um step changes the flanging wheel's normal force by more than
 /// 2 % (the contact's own stiffness: N ~ delta^1.5 moves by 1.5 dy tan(delta_c) / delta0 per
 /// step, under 0.5 % here at contact angles below 30 deg and delta0 >= 50 um; 2 % leaves room).
-/// Fails today: where the saddle between the tread and root humps crosses zero and one region
-/// splits into two, the two are solved independently (each as if alone) and N jumps by 45 %
-/// (4.972 mm, 50 um: 22.0 -> 31.9 kN), the merged side the right one (the half-space test
-/// above: two independent patches +14..+30 %). The hump swap inside one region, which jumped
-/// 56 % here, is mended (the test above). The fix: regions that nearly touch solved as one, or
-/// a blend over the saddle's depth.
+/// Failed (45 % at 4.972 mm, 50 um: 22.0 -> 31.9 kN) before `KikPiotrowski` blended
+/// neighbouring regions: where the saddle between the tread and root humps crosses zero and
+/// one region splits into two, the two were solved independently at once; now they are solved
+/// as one where they touch, blended to alone over a gap of `REGION_BLEND` times the narrower
+/// one's width (1.15 % at 4.955 mm). The hump swap inside one region, which jumped 56 %
+/// here, is mended too (the test above).
 #[test]
-#[ignore = "fails today by 45 % at 4.972 mm: where a region splits into two the two are solved \
-            independently; to be mended first next (see the doc comment)"]
 fn through_the_two_point_zone_the_strips_normal_force_is_continuous() {
     let s = setup();
     let fixed = lowered(4.86e-3, 0.0, 1.5e-4);
@@ -754,4 +747,96 @@ fn through_the_two_point_zone_the_strips_normal_force_is_continuous() {
         worst.2
     );
     assert!(worst.0 < 0.02, "{worst:?}");
+}
+
+/// Where the saddle between the tread and root humps dips just below zero (|y| 4.975-5.090 mm,
+/// yaw 0, 50 um below the rigid pose: one region splits in two and they rejoin), the band's
+/// normal force against the half-space reference on the same strips (`contact::halfspace`),
+/// beside the two solutions `KikPiotrowski` blends there: the two regions solved as one
+/// (the gap strips lifted to a hair above zero) and each solved alone (its strips with its
+/// edge strips, as it was before the blend). Measured: the reference falls smoothly 28.8 ->
+/// 19.6 kN; solved as one -20.1..+1.8 %, alone up to +21.1 % at once at the split (the jump the
+/// continuity test above caught), the model -18.1..+7.1 %, its mean |difference| over the 36
+/// poses 6.5 % against alone's 10.8 %. Asserted: the model's mean |difference| at most 0.75 of
+/// alone's, and none beyond 20 % (Kik-Piotrowski's own bias in this zone: -16.2 % on the one
+/// region just before the split, +27 % at 100 um).
+#[test]
+fn just_past_a_region_split_the_strips_follow_the_half_space() {
+    use fmu_wagons::contact::halfspace::{solve, HalfSpaceSettings};
+    let s = setup();
+    let StripParts {
+        geometry,
+        strips,
+        modulus,
+        kp,
+    } = strip_parts();
+    let solve_kp = |c: &common::StripColumns| {
+        let mut share = vec![0.0; c.centre.len()];
+        let p = kp.solve(&c.strips(), &mut share).unwrap();
+        (p.normal_force(), p.len())
+    };
+    let (mut sum_model, mut sum_alone, mut worst, mut splits) = (0.0, 0.0, 0.0f64, 0);
+    for k in 0..36 {
+        let y = 4.95e-3 + 5e-6 * k as f64;
+        let pose = lowered(y, 0.0, 5e-5);
+        let out =
+            common::overlap_strips(&strips, &geometry, s.band.table(), Side::Left, &pose, 800);
+        let columns = common::StripColumns::new(&out);
+        let o = &columns.overlap;
+        let (model, regions) = solve_kp(&columns);
+        let mut one = columns.part(0..o.len());
+        let first = o.iter().position(|&v| v > 0.0).unwrap();
+        let last = o.iter().rposition(|&v| v > 0.0).unwrap();
+        for v in &mut one.overlap[first..=last] {
+            *v = v.max(1e-15);
+        }
+        let (as_one, _) = solve_kp(&one);
+        let mut alone = 0.0;
+        let mut j = 0;
+        while j < o.len() {
+            if o[j] <= 0.0 {
+                j += 1;
+                continue;
+            }
+            let a = j.saturating_sub(1);
+            while j < o.len() && o[j] > 0.0 {
+                j += 1;
+            }
+            alone += solve_kp(&columns.part(a..(j + 1).min(o.len()))).0;
+        }
+        let reference = solve(
+            modulus,
+            &columns.strips(),
+            &HalfSpaceSettings {
+                dx: 1e-4,
+                tolerance: 1e-8,
+                max_iterations: 5000,
+            },
+        )
+        .unwrap()
+        .normal_force;
+        let e = |f: f64| f / reference - 1.0;
+        println!(
+            "y {:.3} mm, {regions} regions: reference {:.1} kN, model {:+.1} %, as one {:+.1} %, \
+             alone {:+.1} %",
+            y * 1e3,
+            reference / 1e3,
+            100.0 * e(model),
+            100.0 * e(as_one),
+            100.0 * e(alone)
+        );
+        splits += usize::from(regions == 2);
+        sum_model += e(model).abs();
+        sum_alone += e(alone).abs();
+        worst = worst.max(e(model).abs());
+    }
+    println!(
+        "{splits} poses split; mean |difference| model {:.1} %, alone {:.1} %; largest {:.1} %",
+        100.0 * sum_model / 36.0,
+        100.0 * sum_alone / 36.0,
+        100.0 * worst
+    );
+    assert!(splits >= 10, "the window no longer splits: {splits} poses");
+    assert!(sum_model <= 0.75 * sum_alone, "{sum_model} vs {sum_alone}");
+    assert!(worst < 0.20, "{worst}");
 }

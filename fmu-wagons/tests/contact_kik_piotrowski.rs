@@ -510,6 +510,65 @@ fn separated_bumps_are_independent_patches() {
     assert!(none.force.iter().all(|&f| f == 0.0));
 }
 
+/// Two humps (a tilted double well, tops near s = -5 and +5 mm, 100 and ~80 um) lowered until
+/// the saddle between them falls through zero: one region splits into two. The total normal
+/// force stays continuous (no 1e-8 m step of the lowering moves it by more than 1e-3, the
+/// contact's own N ~ delta^1.5 moves it ~2e-4), the patches' forces add up to the strips'
+/// shares, and the two solutions blended at the split are not equal (so that the blend, not a
+/// coincidence, keeps N continuous): the regions solved alone carry more than solved as one
+/// at the split. Without the blend (before `REGION_BLEND`) N jumped here.
+#[test]
+fn a_region_that_splits_keeps_its_force_continuous() {
+    let kp = solver(PAPER_VIRTUAL_PENETRATION);
+    let w = 5e-5;
+    let (c, top, k, tilt) = (5e-3, 1e-4, 1.12e5, -2e-3);
+    let double_well = move |s: f64| top - k * (s * s - c * c).powi(2) + tilt * (s + c);
+    let a = |s: f64| 1.0 + 10.0 * s;
+    let force = |d: f64| {
+        let mut band = Band::new(-0.012, 0.012, w, 0.0, move |s| double_well(s) - d, a);
+        let p = band.solve(&kp);
+        let shares: f64 = band.force.iter().sum();
+        assert!(rel(p.normal_force(), shares) < 1e-12, "{d}: {p:?}");
+        (p.normal_force(), p.len())
+    };
+    let (mut last, mut worst, mut split_at) = (force(1.5e-5), 0.0f64, None);
+    for i in 1..=1000 {
+        let d = 1.5e-5 + 1e-8 * i as f64;
+        let now = force(d);
+        worst = worst.max((now.0 - last.0).abs() / last.0);
+        if now.1 == 2 && last.1 == 1 {
+            split_at = Some(d);
+        }
+        last = now;
+    }
+    let d = split_at.expect("the saddle never fell through zero");
+    println!(
+        "split at a lowering of {:.2} um; largest relative step {worst:.2e}",
+        d * 1e6
+    );
+    assert!(worst < 1e-3, "{worst}");
+    // just past the split, each region alone (only its own strips) against the pair's N
+    let mut alone = 0.0;
+    for range in [-0.012..0.0, 0.0..0.012] {
+        let mut band = Band::new(
+            range.start,
+            range.end,
+            w,
+            0.0,
+            move |s| double_well(s) - d,
+            a,
+        );
+        alone += band.solve(&kp).normal_force();
+    }
+    let pair = force(d).0;
+    println!(
+        "at the split: the pair {:.2} kN, the two alone {:.2} kN",
+        pair / 1e3,
+        alone / 1e3
+    );
+    assert!(alone > 1.05 * pair, "{alone} vs {pair}");
+}
+
 /// A flat top of width 2c (the flange root is flat over ~4 mm): o = δ inside, δ - B (|s| - c)²
 /// outside.
 fn flat_top(delta: f64, c: f64, b: f64) -> impl Fn(f64) -> f64 {

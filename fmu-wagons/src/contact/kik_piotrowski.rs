@@ -62,8 +62,17 @@
 //! - **Strips.** Within a strip `x_j` is constant (from the strip centre's `g_j`); the strip's
 //!   force and its 1/r integral are exact for that piecewise-constant half-length. A strip's
 //!   share tends to zero with `g_j`, so N is continuous as a patch edge crosses a strip centre.
-//! - **Regions are independent**: the condition of a region uses its own pressure only (as in
-//!   the paper); at most [`MAX_PATCHES`] regions, more is an error.
+//! - **Regions apart are independent**: the condition of a region uses its own pressure only
+//!   (as in the paper); at most [`MAX_PATCHES`] regions, more is an error. **Regions that
+//!   nearly touch** are blended with their solution as one region (the condition at the higher
+//!   hump, the other's pressure in its 1/r integral): weight `1 - S(gap / (REGION_BLEND b))`,
+//!   `gap` between their zero crossings, `b` the narrower one's width ([`REGION_BLEND`] = 2).
+//!   Otherwise N jumps where a saddle falls through zero and one region splits in two (the
+//!   S1002 tread and root at 4.97 mm, 50 um below the rigid pose: 45 % in 1 um; now 1.2 %);
+//!   the half-space reference there lies between the two solutions, nearer the one region's
+//!   (test `just_past_a_region_split_the_strips_follow_the_half_space`). Each region keeps its
+//!   own patch (force and centroid from the blended shares); the creep model's point count
+//!   still changes at the split.
 //! - **Equivalent ellipse** for the creep model: `a` = the largest half-length (the larger of
 //!   `max x_j` and `x(s0) = sqrt(ε δ_R / A(s0))`), `b` = area / (π a): an ellipse with the
 //!   patch's length and area, not its shape (a flat-topped or long narrow patch's spin and
@@ -80,6 +89,11 @@ use super::hertz::{elliptic_k_e, ContactModulus};
 /// The paper's virtual-penetration factor ε (Piotrowski & Kik 2008): contact where the overlap
 /// exceeds `(1 - ε) δ`. Passed explicitly to [`KikPiotrowski::new`].
 pub const PAPER_VIRTUAL_PENETRATION: f64 = 0.55;
+
+/// Neighbouring overlap regions closer than this fraction of the narrower one's width are
+/// blended with their solution as one region ([`KikPiotrowski::solve`]; a numerical setting of
+/// the model, like [`HUMP_BLEND`]: the width of the blend in the gap between them).
+pub const REGION_BLEND: f64 = 2.0;
 
 /// Most patches (connected overlap regions) one [`KikPiotrowski::solve`] returns.
 pub const MAX_PATCHES: usize = 4;
@@ -474,7 +488,8 @@ impl KikPiotrowski {
         check_strips(strips, force_share.len())?;
         let o = strips.overlap;
         let n = o.len();
-        let mut patches = KpPatches::default();
+        // the overlap regions (start, end, strip of the largest overlap)
+        let mut regions = [(0usize, 0usize, 0usize); MAX_PATCHES];
         let mut count = 0;
         let mut j = 0;
         while j < n {
@@ -491,19 +506,86 @@ impl KikPiotrowski {
                 j += 1;
             }
             if count < MAX_PATCHES {
-                patches.items[count] = self.region_patch(strips, start, j, peak, force_share);
+                regions[count] = (start, j, peak);
             }
             count += 1;
         }
         if count > MAX_PATCHES {
-            force_share.iter_mut().for_each(|f| *f = 0.0);
             return Err(KpError::TooManyPatches {
                 count,
                 max: MAX_PATCHES,
             });
         }
-        patches.len = count;
+        let mut patches = KpPatches {
+            len: count,
+            ..KpPatches::default()
+        };
+        let mut i = 0;
+        while i < count {
+            if i + 1 < count {
+                let merged = merge_weight(strips, regions[i], regions[i + 1]);
+                if merged > 0.0 {
+                    let pair =
+                        self.near_regions(strips, regions[i], regions[i + 1], merged, force_share);
+                    patches.items[i..i + 2].copy_from_slice(&pair);
+                    i += 2;
+                    continue;
+                }
+            }
+            let (start, end, peak) = regions[i];
+            patches.items[i] = self.region_patch(strips, start, end, peak, force_share, None);
+            i += 1;
+        }
         Ok(patches)
+    }
+
+    /// The patches of two neighbouring regions `r1`, `r2` ((start, end, peak) each) that nearly
+    /// touch: the strips' shares are `merged` times those of the two solved as one region (the
+    /// condition at the higher hump, the other's pressure in its 1/r integral: what the regions
+    /// were before the saddle between them fell below zero) plus `1 - merged` times those of
+    /// each solved alone. Each region's patch takes its normal force, centroid and contact
+    /// strips from those shares, its penetration, peak, pressure and ellipse from its own
+    /// solution (they are the region's geometry and the creep model's input; a region that
+    /// splits off starts a creep point of its own, as before).
+    fn near_regions(
+        &self,
+        strips: &Strips,
+        r1: (usize, usize, usize),
+        r2: (usize, usize, usize),
+        merged: f64,
+        force_share: &mut [f64],
+    ) -> [KpPatch; 2] {
+        let o = strips.overlap;
+        let (start, end) = (r1.0, r2.1);
+        force_share[start..end].iter_mut().for_each(|f| *f = 0.0);
+        let top = if o[r2.2] > o[r1.2] { r2.2 } else { r1.2 };
+        // its shares only: the patch is each region's, below
+        self.region_patch(strips, start, end, top, force_share, Some(merged));
+        [r1, r2].map(|(start, end, peak)| {
+            let mut patch =
+                self.region_patch(strips, start, end, peak, force_share, Some(1.0 - merged));
+            let (mut force, mut moment) = (0.0, 0.0);
+            let (mut first, mut last) = (end, start);
+            for (j, (&f, &s)) in force_share[start..end]
+                .iter()
+                .zip(&strips.centre[start..end])
+                .enumerate()
+            {
+                if f > 0.0 {
+                    force += f;
+                    moment += f * s;
+                    first = first.min(start + j);
+                    last = start + j + 1;
+                }
+            }
+            if force > 0.0 {
+                patch.normal_force = force;
+                patch.centroid = moment / force;
+                patch.contact_start = first;
+                patch.contact_end = last;
+            }
+            patch
+        })
     }
 
     /// The patch of the overlap region `start..end` whose largest overlap is at strip `peak`,
@@ -514,6 +596,8 @@ impl KikPiotrowski {
     /// saddle between them) is within `HUMP_BLEND` of the highest's overlap, the two
     /// solutions are blended: the second's weight `w2 = (1 - S(d / h)) S(p / h) / 2`, `d` the
     /// height difference, `h = HUMP_BLEND δ`, `S` the smoothstep; equal humps half each.
+    ///
+    /// `added`: as [`Self::patch`]'s.
     fn region_patch(
         &self,
         strips: &Strips,
@@ -521,6 +605,7 @@ impl KikPiotrowski {
         end: usize,
         peak: usize,
         force_share: &mut [f64],
+        added: Option<f64>,
     ) -> KpPatch {
         let o = strips.overlap;
         let top = o[peak];
@@ -546,12 +631,18 @@ impl KikPiotrowski {
             0.5 * (1.0 - smooth((top - o[k]) / h)) * smooth(p / h)
         });
         let Some((k, _)) = second.filter(|_| w2 > 0.0) else {
-            return self.patch(strips, start, end, peak, force_share, None);
+            return self.patch(strips, start, end, peak, force_share, added);
         };
-        force_share[start..end].iter_mut().for_each(|f| *f = 0.0);
+        let scale = match added {
+            Some(w) => w,
+            None => {
+                force_share[start..end].iter_mut().for_each(|f| *f = 0.0);
+                1.0
+            }
+        };
         let w1 = 1.0 - w2;
-        let a = self.patch(strips, start, end, peak, force_share, Some(w1));
-        let b = self.patch(strips, start, end, k, force_share, Some(w2));
+        let a = self.patch(strips, start, end, peak, force_share, Some(scale * w1));
+        let b = self.patch(strips, start, end, k, force_share, Some(scale * w2));
         let mix = |x: f64, y: f64| w1 * x + w2 * y;
         let normal_force = mix(a.normal_force, b.normal_force);
         let area = mix(a.area, b.area);
@@ -722,6 +813,40 @@ impl KikPiotrowski {
         }
         sums
     }
+}
+
+/// How far two neighbouring overlap regions ((start, end, peak) each, `r1` before `r2`) are
+/// solved as one: 1 where they touch, falling smoothly (smoothstep) to 0 where the gap between
+/// them has grown to [`REGION_BLEND`] times the narrower one's width (see the module doc).
+fn merge_weight(strips: &Strips, r1: (usize, usize, usize), r2: (usize, usize, usize)) -> f64 {
+    let (a1, b1) = region_extent(strips, r1.0, r1.1);
+    let (a2, b2) = region_extent(strips, r2.0, r2.1);
+    let length = REGION_BLEND * (b1 - a1).min(b2 - a2);
+    if length <= 0.0 {
+        return 0.0;
+    }
+    let t = ((a2 - b1).max(0.0) / length).min(1.0);
+    1.0 - t * t * (3.0 - 2.0 * t)
+}
+
+/// Where the overlap of the region `start..end` crosses zero on either side, m: linear between
+/// its edge strip and the strip beyond (continuous as the region grows by a strip); the outer
+/// edge of the strip at the end of the array.
+fn region_extent(strips: &Strips, start: usize, end: usize) -> (f64, f64) {
+    let (s, o, w) = (strips.centre, strips.overlap, strips.width);
+    let low = if start > 0 {
+        let t = -o[start - 1] / (o[start] - o[start - 1]);
+        s[start - 1] + t * (s[start] - s[start - 1])
+    } else {
+        s[start] - 0.5 * w[start]
+    };
+    let high = if end < s.len() {
+        let t = o[end - 1] / (o[end - 1] - o[end]);
+        s[end - 1] + t * (s[end] - s[end - 1])
+    } else {
+        s[end - 1] + 0.5 * w[end - 1]
+    };
+    (low, high)
 }
 
 /// Vertex of the parabola through the overlap at strip `peak` (the region's largest) and its

@@ -143,6 +143,16 @@ impl StripColumns {
         }
     }
 
+    /// The strips `r` of these.
+    pub fn part(&self, r: std::ops::Range<usize>) -> StripColumns {
+        StripColumns {
+            centre: self.centre[r.clone()].to_vec(),
+            width: self.width[r.clone()].to_vec(),
+            overlap: self.overlap[r.clone()].to_vec(),
+            curvature: self.curvature[r].to_vec(),
+        }
+    }
+
     pub fn strips(&self) -> Strips<'_> {
         Strips {
             centre: &self.centre,
