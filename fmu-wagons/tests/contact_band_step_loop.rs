@@ -582,6 +582,9 @@ fn a_saddle_that_still_overlaps_keeps_one_patch_as_the_half_space_does() {
 /// (its tread point unloads 0.2 mm early: one Hertz point on the root carries the wheel);
 /// with the strips -6..+6 %. Asserted: within 10 % (Kik-Piotrowski's own bias on these
 /// patches, +4..+14 % of N against the reference at a fixed approach, contact_halfspace.rs).
+/// The reference is solved on the seeded regions' strips, as the model: a region the seeds
+/// missed would be missed by both, which the scan of every strip in contact_strips.rs rules
+/// out over this zone (|y| 4.2-5.8 mm, yaw 0 to 13.7 mrad, 50 and 150 um below the rigid pose).
 #[test]
 fn at_a_fixed_load_the_normal_forces_lean_as_the_half_space_says() {
     use fmu_wagons::contact::halfspace::{solve, HalfSpaceSettings};

@@ -104,6 +104,32 @@ fn band_poses() -> Vec<(Side, WheelsetPose)> {
     poses
 }
 
+/// The tread's two-point zone on the strips since the hand-over moved to 3.9-4.2 mm: |y|
+/// 4.2-5.8 mm in 50 um (where the tread and root humps swap, split and rejoin), yaw 0, 8.5 and
+/// -13.7 mrad, lowered 50 and 150 um, the flanging wheel (left for y > 0).
+fn two_point_poses() -> Vec<(Side, WheelsetPose)> {
+    let s = setup();
+    let mut poses = Vec::new();
+    for yaw in [0.0, 0.0085, -0.0137] {
+        for k in 0..=32 {
+            let y = 4.2e-3 + 5e-5 * k as f64;
+            for (sign, side) in [(1.0, Side::Left), (-1.0, Side::Right)] {
+                let c = s.table.lookup_lean(sign * y, yaw).unwrap();
+                for depth in [5e-5, 1.5e-4] {
+                    let pose = WheelsetPose {
+                        y: sign * y,
+                        yaw,
+                        z: c.z - depth,
+                        roll: c.roll,
+                    };
+                    poses.push((side, pose));
+                }
+            }
+        }
+    }
+    poses
+}
+
 /// Tread and root: |y| 0-5.5 mm, 0.37 mm apart, at four yaws, lowered 50 and 200 um.
 fn tread_poses() -> Vec<(Side, WheelsetPose)> {
     let s = setup();
@@ -254,14 +280,19 @@ fn the_strips_are_the_reference_evaluation_to_rounding() {
     assert!(worst_angle < 1e-12, "{worst_angle:e} rad");
 }
 
-/// No overlap is missed: a scan of every strip of the profile at the pose finds no strip in
-/// overlap that the regions lack, and the regions are what they say: inside, every strip
+/// No overlap is missed: a scan of every strip of the profile at the pose (the band's, the
+/// tread's and the two-point zone's poses) finds no strip in overlap that the regions lack, and the regions are what they say: inside, every strip
 /// overlaps; their edge strips do not (unless at the rail's end).
 #[test]
 fn the_regions_hold_every_overlapping_strip() {
     let s = setup();
     let mut regions_seen = [0usize; 4];
-    for (side, pose) in band_poses().into_iter().step_by(7).chain(tread_poses()) {
+    for (side, pose) in band_poses()
+        .into_iter()
+        .step_by(7)
+        .chain(tread_poses())
+        .chain(two_point_poses())
+    {
         let found = regions(side, pose);
         let mut in_found = vec![false; s.strips.count()];
         for p in &found {
@@ -276,24 +307,23 @@ fn the_regions_hold_every_overlapping_strip() {
                 );
             }
         }
-        // runs of consecutive indices
+        // runs of consecutive indices; in a run the regions, each overlapping strips between
+        // edge strips that do not overlap (two regions whose edges meet keep one, or two side
+        // by side: a saddle just below zero), never a third such strip in a row
         let mut runs = 0;
-        let mut i = 0;
-        while i < found.len() {
-            let mut j = i;
-            while j + 1 < found.len() && found[j + 1].index == found[j].index + 1 {
-                j += 1;
-            }
-            for p in &found[i + 1..j] {
+        for run in found.chunk_by(|a, b| b.index == a.index + 1) {
+            for m in 1..run.len().saturating_sub(1) {
                 assert!(
-                    p.gap < 0.0,
-                    "{pose:?}: strip {} inside a region has gap {:e}",
-                    p.index,
-                    p.gap
+                    run[m].gap < 0.0 || run[m - 1].gap < 0.0 || run[m + 1].gap < 0.0,
+                    "{pose:?}: strip {} inside a run is no region's edge (gap {:e})",
+                    run[m].index,
+                    run[m].gap
                 );
             }
-            runs += 1;
-            i = j + 1;
+            runs += run
+                .chunk_by(|a, b| (a.gap < 0.0) == (b.gap < 0.0))
+                .filter(|c| c[0].gap < 0.0)
+                .count();
         }
         regions_seen[runs.min(3)] += 1;
     }
