@@ -16,14 +16,21 @@ use fmu_wagons::contact::wheelset::{
 
 /// A global allocator that counts allocations, for the no-allocation tests: each such test
 /// binary installs it (`#[global_allocator] static GLOBAL: common::CountingAllocator =
-/// common::CountingAllocator;`) and reads [`allocations`] before and after the calls.
+/// common::CountingAllocator;`) and reads [`allocations`] before and after the calls. Counted
+/// per thread: the test harness's own thread allocates while a test runs (its bookkeeping
+/// after spawning the test's thread; 2-4 allocations seen in debug builds), and tests of one
+/// binary run side by side.
 pub struct CountingAllocator;
 
-static ALLOCATIONS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+thread_local! {
+    // const-initialised, no destructor: safe to touch from inside the allocator
+    static ALLOCATIONS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
 
 unsafe impl std::alloc::GlobalAlloc for CountingAllocator {
     unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        // `try_with`: a thread being torn down may still allocate
+        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
         unsafe { std::alloc::System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: std::alloc::Layout) {
@@ -31,9 +38,10 @@ unsafe impl std::alloc::GlobalAlloc for CountingAllocator {
     }
 }
 
-/// Allocations counted so far by [`CountingAllocator`] (0 where it is not installed).
+/// Allocations counted so far on this thread by [`CountingAllocator`] (0 where it is not
+/// installed).
 pub fn allocations() -> usize {
-    ALLOCATIONS.load(std::sync::atomic::Ordering::SeqCst)
+    ALLOCATIONS.with(|n| n.get())
 }
 
 pub fn crate_dir() -> PathBuf {
