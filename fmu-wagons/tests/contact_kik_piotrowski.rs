@@ -547,7 +547,8 @@ fn a_region_that_splits_keeps_its_force_continuous() {
         d * 1e6
     );
     assert!(worst < 1e-3, "{worst}");
-    // just past the split, each region alone (only its own strips) against the pair's N
+    // just past the split, each region alone (the strips on its side of s = 0; those near the
+    // saddle, at +0.2 mm, carry nothing) against the pair's N
     let mut alone = 0.0;
     for range in [-0.012..0.0, 0.0..0.012] {
         let mut band = Band::new(
@@ -567,6 +568,56 @@ fn a_region_that_splits_keeps_its_force_continuous() {
         alone / 1e3
     );
     assert!(alone > 1.05 * pair, "{alone} vs {pair}");
+}
+
+/// Two regions that touch (a saddle strip at exactly zero overlap: the blend's weight of the
+/// two as one is 1), the lower hump below the higher's floor (1 - ε) δ: it carries nothing
+/// when they are solved as one. Each patch's force is the sum of its strips' shares, and a
+/// patch without force has no contact strips. Failed when the lower region kept its force from
+/// its own solution (389 N against shares of zero: found by review).
+#[test]
+fn a_patch_carries_what_its_strips_share() {
+    let kp = solver(PAPER_VIRTUAL_PENETRATION);
+    let overlap: Vec<f64> = [-1.0, 10.0, 20.0, 10.0, 0.0, 3.0, 4.0, 3.0, -1.0]
+        .iter()
+        .map(|o| o * 1e-6)
+        .collect();
+    let n = overlap.len();
+    let centre: Vec<f64> = (0..n).map(|k| k as f64 * 1e-4).collect();
+    let (width, curvature) = (vec![1e-4; n], vec![1.0; n]);
+    let mut share = vec![0.0; n];
+    let patches = kp
+        .solve(
+            &Strips {
+                centre: &centre,
+                width: &width,
+                overlap: &overlap,
+                rolling_curvature: &curvature,
+            },
+            &mut share,
+        )
+        .unwrap();
+    assert_eq!(patches.len(), 2);
+    for p in patches.as_slice() {
+        let strips: f64 = share[p.region_start..p.region_end].iter().sum();
+        let contact: f64 = share[p.contact_strips()].iter().sum();
+        println!(
+            "patch {}..{}: {:.1} N, shares {strips:.1} N, contact strips {:?}",
+            p.region_start,
+            p.region_end,
+            p.normal_force,
+            p.contact_strips()
+        );
+        assert!(
+            (p.normal_force - strips).abs() <= 1e-12 * strips.max(1.0),
+            "{p:?}"
+        );
+        assert_eq!(contact, strips, "{p:?}");
+        assert!(
+            p.normal_force > 0.0 || p.contact_strips().is_empty(),
+            "{p:?}"
+        );
+    }
 }
 
 /// A flat top of width 2c (the flange root is flat over ~4 mm): o = δ inside, δ - B (|s| - c)²

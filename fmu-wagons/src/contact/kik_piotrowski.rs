@@ -65,14 +65,21 @@
 //! - **Regions apart are independent**: the condition of a region uses its own pressure only
 //!   (as in the paper); at most [`MAX_PATCHES`] regions, more is an error. **Regions that
 //!   nearly touch** are blended with their solution as one region (the condition at the higher
-//!   hump, the other's pressure in its 1/r integral): weight `1 - S(gap / (REGION_BLEND b))`,
-//!   `gap` between their zero crossings, `b` the narrower one's width ([`REGION_BLEND`] = 2).
-//!   Otherwise N jumps where a saddle falls through zero and one region splits in two (the
-//!   S1002 tread and root at 4.97 mm, 50 um below the rigid pose: 45 % in 1 um; now 1.2 %);
+//!   hump, the other's pressure in its 1/r integral): weight `1 - S(gap / (REGION_BLEND L))`,
+//!   `gap` between their zero crossings, `L` the narrower one's full width between its zero
+//!   crossings ([`REGION_BLEND`] = 2: solved alone from a gap of twice that width). A
+//!   regularisation, not the elastic interaction's length: solved as one the two share one C
+//!   and one floor. Otherwise N jumps where a saddle falls through zero and one region splits
+//!   in two (the S1002 tread and root at 4.97 mm, 50 um below the rigid pose: 45 % in 1 um);
 //!   the half-space reference there lies between the two solutions, nearer the one region's
-//!   (test `just_past_a_region_split_the_strips_follow_the_half_space`). Each region keeps its
-//!   own patch (force and centroid from the blended shares); the creep model's point count
-//!   still changes at the split.
+//!   (test `just_past_a_region_split_the_strips_follow_the_half_space`). Neighbours are paired
+//!   in strip order, each region in at most one pair: with three regions in a row, the middle
+//!   one near both, N jumps where the pairing changes (14.7 % in a review's probe); the band
+//!   has at most two regions (two seeds). Each region keeps its own patch, its force, centroid
+//!   and contact strips from the blended shares, its ellipse from its own solution: only the
+//!   elastic normal force is continuous at the split; what the creep model receives is not
+//!   (one point becomes two: in the double-well test the ellipses' Σab rises 14 % and a second
+//!   point with 28 % of N appears), nor the normal damping, which acts per point.
 //! - **Equivalent ellipse** for the creep model: `a` = the largest half-length (the larger of
 //!   `max x_j` and `x(s0) = sqrt(ε δ_R / A(s0))`), `b` = area / (π a): an ellipse with the
 //!   patch's length and area, not its shape (a flat-topped or long narrow patch's spin and
@@ -90,9 +97,9 @@ use super::hertz::{elliptic_k_e, ContactModulus};
 /// exceeds `(1 - ε) δ`. Passed explicitly to [`KikPiotrowski::new`].
 pub const PAPER_VIRTUAL_PENETRATION: f64 = 0.55;
 
-/// Neighbouring overlap regions closer than this fraction of the narrower one's width are
+/// Neighbouring overlap regions closer than this many times the narrower one's width are
 /// blended with their solution as one region ([`KikPiotrowski::solve`]; a numerical setting of
-/// the model, like [`HUMP_BLEND`]: the width of the blend in the gap between them).
+/// the model, like [`HUMP_BLEND`]: the length of the blend in the gap between them).
 pub const REGION_BLEND: f64 = 2.0;
 
 /// Most patches (connected overlap regions) one [`KikPiotrowski::solve`] returns.
@@ -578,11 +585,16 @@ impl KikPiotrowski {
                     last = start + j + 1;
                 }
             }
+            // where the region carries nothing (solved as one below the other's floor, at a
+            // weight of exactly 1) its patch carries nothing either
+            patch.normal_force = force;
             if force > 0.0 {
-                patch.normal_force = force;
                 patch.centroid = moment / force;
                 patch.contact_start = first;
                 patch.contact_end = last;
+            } else {
+                patch.contact_start = patch.contact_start.min(patch.contact_end);
+                patch.contact_end = patch.contact_start;
             }
             patch
         })
