@@ -516,7 +516,9 @@ fn separated_bumps_are_independent_patches() {
 /// contact's own N ~ delta^1.5 moves it ~2e-4), the patches' forces add up to the strips'
 /// shares, and the two solutions blended at the split are not equal (so that the blend, not a
 /// coincidence, keeps N continuous): the regions solved alone carry more than solved as one
-/// at the split. Without the blend (before `REGION_BLEND`) N jumped here.
+/// at the split. Lowered on through the blend's tail (to where the two are solved alone, the
+/// pair's N then the two alone's: from 59.4 um) no 0.1 um step moves N by more than twice the
+/// contact's own (measured 0.75). Without the blend (before `REGION_BLEND`) N jumped here.
 #[test]
 fn a_region_that_splits_keeps_its_force_continuous() {
     let kp = solver(PAPER_VIRTUAL_PENETRATION);
@@ -568,6 +570,37 @@ fn a_region_that_splits_keeps_its_force_continuous() {
         alone / 1e3
     );
     assert!(alone > 1.05 * pair, "{alone} vs {pair}");
+
+    // the blend's tail: lowered on in 0.1 um steps until the two are solved alone (the pair's
+    // N is then the two alone's to rounding), no step larger than the contact's own: N ~ δ^1.5
+    // moves by 1.5 Δ/δ with δ the lower hump's remaining height (80 um - d), twice that allowed
+    let alone_at = |d: f64| {
+        [-0.012..0.0, 0.0..0.012]
+            .into_iter()
+            .map(|r| {
+                Band::new(r.start, r.end, w, 0.0, move |s| double_well(s) - d, a)
+                    .solve(&kp)
+                    .normal_force()
+            })
+            .sum::<f64>()
+    };
+    let (mut last, mut worst, mut apart) = (force(d).0, 0.0f64, None);
+    for i in 1..=500 {
+        let di = d + 1e-7 * i as f64;
+        let now = force(di).0;
+        let natural = 1.5 * 1e-7 / (8e-5 - di);
+        worst = worst.max((now - last).abs() / last / natural);
+        last = now;
+        if apart.is_none() && rel(now, alone_at(di)) < 1e-12 {
+            apart = Some(di);
+        }
+    }
+    let apart = apart.expect("the blend never ran out");
+    println!(
+        "solved alone from a lowering of {:.1} um; largest step {worst:.2} of the contact's own",
+        apart * 1e6
+    );
+    assert!(worst < 2.0, "{worst}");
 }
 
 /// Two regions that touch (a saddle strip at exactly zero overlap: the blend's weight of the
