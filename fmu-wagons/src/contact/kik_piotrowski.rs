@@ -92,6 +92,7 @@
 use std::f64::consts::PI;
 
 use super::hertz::{elliptic_k_e, ContactModulus};
+use super::smoothstep;
 
 /// The paper's virtual-penetration factor ε (Piotrowski & Kik 2008): contact where the overlap
 /// exceeds `(1 - ε) δ`. Passed explicitly to [`KikPiotrowski::new`].
@@ -635,12 +636,8 @@ impl KikPiotrowski {
                 second = Some((k, prominence));
             }
         }
-        let smooth = |t: f64| {
-            let t = t.clamp(0.0, 1.0);
-            t * t * (3.0 - 2.0 * t)
-        };
         let w2 = second.map_or(0.0, |(k, p)| {
-            0.5 * (1.0 - smooth((top - o[k]) / h)) * smooth(p / h)
+            0.5 * (1.0 - smoothstep((top - o[k]) / h)) * smoothstep(p / h)
         });
         let Some((k, _)) = second.filter(|_| w2 > 0.0) else {
             return self.patch(strips, start, end, peak, force_share, added);
@@ -837,8 +834,7 @@ fn merge_weight(strips: &Strips, r1: (usize, usize, usize), r2: (usize, usize, u
     if length <= 0.0 {
         return 0.0;
     }
-    let t = ((a2 - b1).max(0.0) / length).min(1.0);
-    1.0 - t * t * (3.0 - 2.0 * t)
+    1.0 - smoothstep((a2 - b1) / length)
 }
 
 /// Where the overlap of the region `start..end` crosses zero on either side, m: linear between

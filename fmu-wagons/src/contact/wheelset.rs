@@ -374,8 +374,10 @@ impl BandModel {
     /// the two evaluations' difference).
     fn weight(&self, y: f64) -> (Side, f64) {
         let side = if y > 0.0 { Side::Left } else { Side::Right };
-        let t = ((y.abs() - self.start) / (self.end - self.start)).clamp(0.0, 1.0);
-        (side, t * t * (3.0 - 2.0 * t))
+        (
+            side,
+            super::smoothstep((y.abs() - self.start) / (self.end - self.start)),
+        )
     }
 }
 
