@@ -13,8 +13,9 @@ use std::sync::OnceLock;
 
 use fmu_wagons::contact::creep::WheelsetMotion;
 use fmu_wagons::contact::geometry::{Side, WheelStrips, WheelsetGeometry};
+use fmu_wagons::contact::halfspace::{solve, HalfSpaceContact, HalfSpaceSettings};
 use fmu_wagons::contact::hertz::ContactModulus;
-use fmu_wagons::contact::kik_piotrowski::KikPiotrowski;
+use fmu_wagons::contact::kik_piotrowski::{KikPiotrowski, KpPatches};
 use fmu_wagons::contact::wheelset::{
     BandScratch, ContactSettings, WheelsetContactModel, WheelsetLoads, WheelsetPose,
 };
@@ -96,6 +97,27 @@ fn strip_parts() -> StripParts {
         modulus,
         kp,
     }
+}
+
+/// Kik-Piotrowski's patches on `columns` (the strips' shares in a scratch vector).
+fn kp_patches(kp: &KikPiotrowski, columns: &common::StripColumns) -> KpPatches {
+    let mut share = vec![0.0; columns.centre.len()];
+    kp.solve(&columns.strips(), &mut share).unwrap()
+}
+
+/// The half-space reference on `columns` at element length `dx` (m) and relative `tolerance`.
+fn half_space(
+    modulus: ContactModulus,
+    columns: &common::StripColumns,
+    dx: f64,
+    tolerance: f64,
+) -> HalfSpaceContact {
+    let settings = HalfSpaceSettings {
+        dx,
+        tolerance,
+        max_iterations: 5000,
+    };
+    solve(modulus, &columns.strips(), &settings).unwrap()
 }
 
 /// The left wheel's normal force (N, the sum over its points) of `model` at `pose`, rolling.
@@ -490,7 +512,6 @@ fn a_band_patch_carries_its_strips_forces_along_their_normals() {
 /// narrow root patches), and the split at least twice as far off.
 #[test]
 fn a_saddle_that_still_overlaps_keeps_one_patch_as_the_half_space_does() {
-    use fmu_wagons::contact::halfspace::{solve, HalfSpaceSettings};
     let s = setup();
     let StripParts {
         geometry,
@@ -525,28 +546,10 @@ fn a_saddle_that_still_overlaps_keeps_one_patch_as_the_half_space_does() {
             tread * 1e6,
             root * 1e6
         );
-        let part = |r: std::ops::Range<usize>| {
-            let p = columns.part(r.clone());
-            let mut share = vec![0.0; r.len()];
-            kp.solve(&p.strips(), &mut share).unwrap().normal_force()
-        };
+        let part = |r| kp_patches(&kp, &columns.part(r)).normal_force();
         let split = part(0..saddle) + part(saddle..o.len());
-        let reference = solve(
-            modulus,
-            &columns.strips(),
-            &HalfSpaceSettings {
-                dx: 5e-5,
-                tolerance: 1e-9,
-                max_iterations: 5000,
-            },
-        )
-        .unwrap();
-        let d = s.band.evaluate(&pose, &rolling(), 0.0, f64::NAN).unwrap();
-        let wheel = &d.wheels[0];
-        let model: f64 = wheel.points[..wheel.count]
-            .iter()
-            .map(|p| p.normal_force)
-            .sum();
+        let reference = half_space(modulus, &columns, 5e-5, 1e-9);
+        let model = left_normal_force(&s.band, &pose);
         let (e_model, e_split) = (
             model / reference.normal_force - 1.0,
             split / reference.normal_force - 1.0,
@@ -587,7 +590,6 @@ fn a_saddle_that_still_overlaps_keeps_one_patch_as_the_half_space_does() {
 /// out over this zone (|y| 4.2-5.8 mm, yaw 0 to 13.7 mrad, 50 and 150 um below the rigid pose).
 #[test]
 fn at_a_fixed_load_the_normal_forces_lean_as_the_half_space_says() {
-    use fmu_wagons::contact::halfspace::{solve, HalfSpaceSettings};
     let s = setup();
     let c = &s.settings;
     let StripParts {
@@ -630,16 +632,7 @@ fn at_a_fixed_load_the_normal_forces_lean_as_the_half_space_says() {
                     800,
                 );
                 let columns = common::StripColumns::new(&out);
-                let h = solve(
-                    modulus,
-                    &columns.strips(),
-                    &HalfSpaceSettings {
-                        dx: 1e-4,
-                        tolerance: 1e-8,
-                        max_iterations: 5000,
-                    },
-                )
-                .unwrap();
+                let h = half_space(modulus, &columns, 1e-4, 1e-8);
                 out.iter().zip(h.line_load.iter().zip(&columns.width)).fold(
                     (0.0, 0.0),
                     |(l, v), (q, (f, w))| {
@@ -765,7 +758,6 @@ fn through_the_two_point_zone_the_strips_normal_force_is_continuous() {
 /// region just before the split, +27 % at 100 um).
 #[test]
 fn just_past_a_region_split_the_strips_follow_the_half_space() {
-    use fmu_wagons::contact::halfspace::{solve, HalfSpaceSettings};
     let s = setup();
     let StripParts {
         geometry,
@@ -774,8 +766,7 @@ fn just_past_a_region_split_the_strips_follow_the_half_space() {
         kp,
     } = strip_parts();
     let solve_kp = |c: &common::StripColumns| {
-        let mut share = vec![0.0; c.centre.len()];
-        let p = kp.solve(&c.strips(), &mut share).unwrap();
+        let p = kp_patches(&kp, c);
         (p.normal_force(), p.len())
     };
     let (mut sum_model, mut sum_alone, mut worst, mut splits) = (0.0, 0.0, 0.0f64, 0);
@@ -807,17 +798,7 @@ fn just_past_a_region_split_the_strips_follow_the_half_space() {
             }
             alone += solve_kp(&columns.part(a..(j + 1).min(o.len()))).0;
         }
-        let reference = solve(
-            modulus,
-            &columns.strips(),
-            &HalfSpaceSettings {
-                dx: 1e-4,
-                tolerance: 1e-8,
-                max_iterations: 5000,
-            },
-        )
-        .unwrap()
-        .normal_force;
+        let reference = half_space(modulus, &columns, 1e-4, 1e-8).normal_force;
         let e = |f: f64| f / reference - 1.0;
         println!(
             "y {:.3} mm, {regions} regions: reference {:.1} kN, model {:+.1} %, as one {:+.1} %, \
